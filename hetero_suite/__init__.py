@@ -1,0 +1,130 @@
+"""hetero_suite: N-link reacher and insert tasks for heterogeneous transfer RL.
+
+```python
+import hetero_suite
+env = hetero_suite.load('insert4', 'g')       # a dm_env.Environment
+spec = hetero_suite.state_spec(env)           # named state dims
+idx = hetero_suite.correspondence(
+    hetero_suite.state_spec(hetero_suite.load('reacher2', 'G1')), spec)
+```
+
+A domain name is the domain and its number of links (`reacher1` ...
+`reacher10`, `insert1` ... `insert10`); a task name is a goal (`G1`-`G4`, `g`,
+`g_prime`, `random`).
+"""
+
+import re
+
+from hetero_suite import arm
+from hetero_suite import goals
+from hetero_suite import insert
+from hetero_suite import reacher
+from hetero_suite import witness
+from hetero_suite.specs import action_spec
+from hetero_suite.specs import correspondence
+from hetero_suite.specs import state_spec
+from hetero_suite.specs import StateSpec
+
+# Explicit registry of the domains (rather than a scan of module attributes).
+DOMAINS = {'reacher': reacher, 'insert': insert}
+
+_DOMAIN_RE = re.compile(r'^([a-z]+)(\d+)$')
+
+
+def parse_domain(domain_name: str):
+  """Splits `insert4` into `('insert', 4)`.
+
+  Raises:
+    ValueError: for a malformed name, an unknown domain or N out of range.
+  """
+  valid = (f'valid domains: {", ".join(sorted(DOMAINS))} followed by a number '
+           f'of links in [{arm.MIN_LINKS}, {arm.MAX_LINKS}], e.g. reacher2, '
+           'insert4')
+  if not isinstance(domain_name, str):
+    raise ValueError(f'Domain name must be a string, got {domain_name!r}; '
+                     f'{valid}.')
+  match = _DOMAIN_RE.match(domain_name)
+  if not match or match.group(1) not in DOMAINS:
+    raise ValueError(f'Unknown domain {domain_name!r}; {valid}.')
+  n_links = int(match.group(2))
+  if (not arm.MIN_LINKS <= n_links <= arm.MAX_LINKS
+      or match.group(2) != str(n_links)):
+    raise ValueError(f'Domain {domain_name!r} has {match.group(2)} links, '
+                     f'out of range; {valid}.')
+  return match.group(1), n_links
+
+
+def _solvable(domain: str, n_links: int, task_name: str) -> bool:
+  """Whether the task has a witness (checked in MuJoCo by the tests)."""
+  if task_name == goals.RANDOM:
+    # Random goals: every distance the domain draws must have a witness.
+    lo, hi = (goals.RANDOM_GOAL_DISTANCE if domain == 'reacher'
+              else (goals.GOAL_DISTANCE, goals.GOAL_DISTANCE))
+    return all(witness.witness_qpos(n_links, (d, 0.0)) is not None
+               for d in (lo, hi))
+  return witness.witness_qpos(
+      n_links, goals.FIXED_GOALS[task_name].xy) is not None
+
+
+def _all_tasks():
+  tasks = []
+  for domain in DOMAINS:
+    for n_links in range(arm.MIN_LINKS, arm.MAX_LINKS + 1):
+      for task_name in goals.TASK_NAMES:
+        if _solvable(domain, n_links, task_name):
+          tasks.append((f'{domain}{n_links}', task_name))
+  return tuple(tasks)
+
+
+# Every (domain_name, task_name) with a witness, N from 1 to 10.
+ALL_TASKS = _all_tasks()
+
+# The tasks of the paper's study (Sec. IV-B and IV-C).
+PAPER_TASKS = tuple(
+    [(f'reacher{n}', t) for n in (2, 3, 4) for t in goals.FIXED_GOALS]
+    + [(f'insert{n}', t) for n in (3, 4) for t in goals.TARGET_GOALS])
+
+TASKS_BY_DOMAIN = {}
+for _domain, _task in ALL_TASKS:
+  TASKS_BY_DOMAIN.setdefault(_domain, []).append(_task)
+TASKS_BY_DOMAIN = {d: tuple(t) for d, t in TASKS_BY_DOMAIN.items()}
+del _domain, _task
+
+
+def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None,
+         visualize_reward=False):
+  """Returns an environment from a domain name, task name and settings.
+
+  As `dm_control.suite.load`. Any N from 1 to 10 and any goal can be built,
+  listed in `ALL_TASKS` or not.
+
+  Args:
+    domain_name: `reacherN` or `insertN`, N in [1, 10].
+    task_name: a goal name: `G1`, `G2`, `G3`, `G4`, `g`, `g_prime`, `random`.
+    task_kwargs: optional dict for the task factory: `time_limit`, `random`
+      (a seed or `numpy.random.RandomState`), `include_velocity`.
+    environment_kwargs: optional dict for `control.Environment`.
+    visualize_reward: whether rendered frames highlight a reached goal.
+
+  Returns:
+    A `dm_control.rl.control.Environment`.
+
+  Raises:
+    ValueError: for an unknown domain or task, or N out of range.
+  """
+  domain, n_links = parse_domain(domain_name)
+  suite = DOMAINS[domain].SUITE
+  if task_name not in suite:
+    raise ValueError(f'Unknown task {task_name!r} for domain {domain_name!r}; '
+                     f'valid tasks: {", ".join(suite)}.')
+  task_kwargs = dict(task_kwargs or {})
+  env = suite[task_name](n_links, environment_kwargs=environment_kwargs,
+                         **task_kwargs)
+  env.task.visualize_reward = visualize_reward
+  return env
+
+
+__all__ = [
+    'ALL_TASKS', 'DOMAINS', 'PAPER_TASKS', 'StateSpec', 'TASKS_BY_DOMAIN',
+    'action_spec', 'correspondence', 'load', 'parse_domain', 'state_spec',
+]

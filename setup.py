@@ -1,0 +1,32 @@
+"""Installs hetero-suite: the suite, the agents and the launcher."""
+
+import setuptools
+
+setuptools.setup(
+    name='hetero-suite',
+    version='0.1.0',
+    description=('A dm_control benchmark suite for transfer RL across tasks '
+                 'with heterogeneous state and action spaces.'),
+    packages=setuptools.find_packages(include=['hetero_suite', 'hetero_suite.*',
+                                               'agents', 'agents.*',
+                                               'launch', 'launch.*']),
+    python_requires='>=3.10',
+    install_requires=[
+        'dm-control>=1.0.52',
+        'mujoco>=4.0.1',
+        'numpy',
+        'absl-py',
+        'ml-collections',
+        'lxml',
+        'imageio',
+        'torch>=2.13.0',
+        'scipy',
+        'matplotlib',
+        'tqdm',
+    ],
+    extras_require={
+        'test': ['pytest', 'ruff'],
+        'ray': ['ray'],
+        'gym': ['shimmy[dm-control]', 'gymnasium'],
+    },
+)
