@@ -25,8 +25,8 @@ setuptools.setup(
         'tqdm',
     ],
     extras_require={
-        'test': ['pytest', 'ruff'],
+        'test': ['pytest', 'ruff', 'shimmy==2.0.1', 'gymnasium==1.4.0'],
         'ray': ['ray'],
-        'gym': ['shimmy[dm-control]', 'gymnasium'],
+        'gym': ['shimmy==2.0.1', 'gymnasium==1.4.0'],
     },
 )

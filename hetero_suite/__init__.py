@@ -124,7 +124,11 @@ def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None,
   return env
 
 
+# Imported last: vector.py builds its sub-envs with `load`.
+from hetero_suite.vector import VectorEnv  # noqa: E402
+
 __all__ = [
     'ALL_TASKS', 'DOMAINS', 'PAPER_TASKS', 'StateSpec', 'TASKS_BY_DOMAIN',
+    'VectorEnv',
     'action_spec', 'correspondence', 'load', 'parse_domain', 'state_spec',
 ]

@@ -9,6 +9,7 @@ dm_control task computes, from the same code.
 """
 
 import collections
+import functools
 import math
 
 from absl import logging
@@ -57,10 +58,15 @@ _WALL_CONTYPE, _WALL_CONAFFINITY = 0, 1
 
 _SKELETON = """
 <mujoco model="arm">
-  <include file="./common/skybox.xml"/>
   <include file="./common/visual.xml"/>
   <include file="./common/materials.xml"/>
   <option timestep="{timestep}"/>
+  <asset>
+    <!-- dm_control's skybox is 6 x 800 x 800 texels, 11.5 MB in every model
+         copy: too much for a batch of hundreds of envs. -->
+    <texture name="skybox" type="skybox" builtin="gradient" rgb1=".4 .6 .8"
+             rgb2="0 0 0" width="64" height="64"/>
+  </asset>
   <default>
     <joint type="hinge" axis="0 0 1" damping="{damping}" armature="{armature}"/>
     <motor gear="{gear}" ctrlrange="-1 1" ctrllimited="true"/>
@@ -222,6 +228,21 @@ def get_model_and_assets(n_links: int, wall=None):
   return make_model(n_links, wall), common.ASSETS
 
 
+@functools.cache
+def _compiled(physics_cls, model_fn, n_links):
+  return physics_cls.from_xml_string(*model_fn(n_links))
+
+
+def build_physics(physics_cls, model_fn, n_links):
+  """A fresh `physics_cls` for `model_fn(n_links)`, with its own model.
+
+  Compiling costs about 4x copying a compiled model, and a VectorEnv builds
+  hundreds; every env gets its own copy because tasks move the goal (and the
+  wall) in the model.
+  """
+  return _compiled(physics_cls, model_fn, n_links).copy(share_model=False)
+
+
 class Physics(mujoco.Physics):
   """Physics of the N-link arm with geometry queries and divergence guard."""
 
@@ -381,12 +402,30 @@ def check_action(action, n_links):
   return action
 
 
+class Environment(control.Environment):
+  """dm_control's environment, with termination ahead of the time limit.
+
+  `control.Environment` returns discount 1 on the time limit's step even if
+  the task terminated on that step; reaching the goal on the last step would
+  then look like a truncation and be bootstrapped. Here a termination's
+  discount wins.
+  """
+
+  def step(self, action):
+    time_step = super().step(action)
+    if time_step.last() and time_step.discount == 1.0:
+      discount = self._task.get_termination(self._physics)
+      if discount is not None:
+        time_step = time_step._replace(discount=discount)
+    return time_step
+
+
 def make_environment(physics, task, time_limit, environment_kwargs):
-  """Wraps physics and task in a `control.Environment` at 50 Hz."""
+  """Wraps physics and task in an `Environment` at 50 Hz."""
   environment_kwargs = dict(environment_kwargs or {})
   environment_kwargs.setdefault('control_timestep', CONTROL_TIMESTEP)
-  return control.Environment(physics, task, time_limit=time_limit,
-                             **environment_kwargs)
+  return Environment(physics, task, time_limit=time_limit,
+                     **environment_kwargs)
 
 
 

@@ -11,16 +11,19 @@ from hetero_suite import goals
 SUITE = containers.TaggedTasks()
 
 # The wall stands across the goal's ray, between the base and the goal, with
-# the slot centred on the ray. Its near face is 0.145 m from the base, so the
-# arm reaches the goal (0.17-0.21 m out, inside the goal radius) only with its
-# last links through the slot. The slot leaves 1 cm of play on each side of a
-# link (2 cm thick); the wall reaches 0.16 m to each side, so that its ends lie
-# beyond the reach (0.2 m) and the arm cannot go round it. Prior art
-# (hierarchical_morphology_transfer's reacher_insert) uses a 0.054 m slot 0.18
-# m from the base of a 0.2 m arm; ours is deeper and narrower so that the task
-# is clearly harder than the reacher (see README, calibration).
+# the slot centred on the ray. It is 2 cm thick, its faces 0.14 m and 0.16 m
+# from the base, so the arm reaches the goal (0.17-0.21 m out, inside the
+# goal radius) only with its last links through the slot. The slot leaves
+# 1 cm of play on each side of a link (2 cm thick); the wall reaches 0.16 m to
+# each side, so that its ends lie beyond the reach (0.2 m) and the arm cannot
+# go round it. 2 cm, not 1: the fingertip moves up to 2.8 cm per 100 Hz
+# physics step under bang-bang control, and a link must not jump through the
+# wall between two steps (link and wall together are 4 cm thick). Prior art
+# (hierarchical_morphology_transfer's reacher_insert) uses a 0.054 m slot
+# 0.18 m from the base of a 0.2 m arm; ours is deeper and narrower so that
+# the task is clearly harder than the reacher.
 WALL_DISTANCE = 0.15
-WALL_THICKNESS = 0.01
+WALL_THICKNESS = 0.02
 SLOT_WIDTH = 0.04
 WALL_HALF_LENGTH = 0.16
 
@@ -39,7 +42,7 @@ def get_model_and_assets(n_links):
 def make(goal_name, n_links, time_limit, random, environment_kwargs,
          include_velocity=False):
   """Builds the `n_links` insert task with goal `goal_name` (see `SUITE`)."""
-  physics = Physics.from_xml_string(*get_model_and_assets(n_links))
+  physics = arm.build_physics(Physics, get_model_and_assets, n_links)
   task = Insert(goal_name, include_velocity=include_velocity, random=random)
   return arm.make_environment(physics, task, time_limit, environment_kwargs)
 

@@ -15,7 +15,7 @@ def get_model_and_assets(n_links):
 def make(goal_name, n_links, time_limit, random, environment_kwargs,
          include_velocity=False):
   """Builds the `n_links` reacher with goal `goal_name` (see `SUITE`)."""
-  physics = Physics.from_xml_string(*get_model_and_assets(n_links))
+  physics = arm.build_physics(Physics, get_model_and_assets, n_links)
   task = Reacher(goal_name, include_velocity=include_velocity, random=random)
   return arm.make_environment(physics, task, time_limit, environment_kwargs)
 

@@ -1,0 +1,1 @@
+"""Benchmark scripts: speed measured as ratios against same-run references."""
