@@ -49,7 +49,13 @@ DEFAULT_TIME_LIMIT = 2.0
 # Motor torque at |ctrl| = 1, in N m.
 MOTOR_GEAR = 0.05
 JOINT_DAMPING = 0.005
-JOINT_ARMATURE = 1e-4
+JOINT_ARMATURE = 1e-3
+
+# Contacts are frictionless (condim 1, set on every geom since MuJoCo takes
+# the larger condim of a pair): a zero friction coefficient with the default
+# condim 3 still adds a degenerate friction pyramid to the solver, and with
+# it an arm pressed into the wall by PPO diverged about twice per 1000
+# insert4 episodes; with condim 1, none did in 6000 (see README).
 
 # Collision bits: links collide with the wall and with nothing else (no
 # self-collision, as in dm_control's reacher).
@@ -70,7 +76,7 @@ _SKELETON = """
   <default>
     <joint type="hinge" axis="0 0 1" damping="{damping}" armature="{armature}"/>
     <motor gear="{gear}" ctrlrange="-1 1" ctrllimited="true"/>
-    <geom contype="0" conaffinity="0" friction="0 0 0"/>
+    <geom contype="0" conaffinity="0" condim="1"/>
   </default>
   <worldbody>
     <light name="light" pos="0 0 1"/>
@@ -146,8 +152,7 @@ def make_model(n_links: int, wall=None) -> str:
           fromto=f'{distance} {sign * inner} {ARM_Z} '
                  f'{distance} {sign * outer} {ARM_Z}',
           size=str(thickness / 2), material='decoration',
-          contype=str(_WALL_CONTYPE), conaffinity=str(_WALL_CONAFFINITY),
-          friction='0 0 0')
+          contype=str(_WALL_CONTYPE), conaffinity=str(_WALL_CONAFFINITY))
   else:
     mjcf.find('option').append(etree.Element('flag', contact='disable'))
   return etree.tostring(mjcf, pretty_print=True).decode()

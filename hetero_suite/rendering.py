@@ -7,10 +7,11 @@ renders headless (EGL, through Mesa on a CPU-only machine).
 """
 
 import os
-import tempfile
 
 import imageio.v2 as imageio
 import numpy as np
+
+from hetero_suite import atomic
 
 _FORMATS = ('.gif', '.mp4')
 
@@ -54,21 +55,14 @@ def save_frames(frames, path, fps=25):
   if ext not in _FORMATS:
     raise ValueError(f'Unsupported video format {ext!r} for {path!r}; '
                      f'valid: {", ".join(_FORMATS)}.')
-  directory = os.path.dirname(os.path.abspath(path))
-  fd, tmp = tempfile.mkstemp(suffix=ext, dir=directory)
-  os.close(fd)
-  umask = os.umask(0)
-  os.umask(umask)
-  os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; match a plain open().
-  try:
+  # imageio picks the writer from the extension, which the temporary file
+  # keeps.
+  with atomic.atomic_open(path, 'wb') as f:
     if ext == '.gif':
-      imageio.mimsave(tmp, list(frames), duration=1000 / fps, loop=0)
-    else:  # Needs the imageio-ffmpeg package.
-      imageio.mimsave(tmp, list(frames), fps=fps)
-    os.replace(tmp, path)
-  except BaseException:
-    os.unlink(tmp)
-    raise
+      imageio.mimsave(f, list(frames), format='GIF', duration=1000 / fps,
+                      loop=0)
+    else:  # Needs imageio-ffmpeg, which writes to a path, not a file object.
+      imageio.mimsave(f.name, list(frames), format='FFMPEG', fps=fps)
 
 
 def save_rollout(env, policy, path, num_steps=100, camera_id='fixed',

@@ -50,7 +50,7 @@ class VectorEnv:
   """
 
   def __init__(self, domain_name, task_name, num_envs, seed=None,
-               task_kwargs=None):
+               task_kwargs=None, env_seeds=None):
     """Builds the sub-envs.
 
     Args:
@@ -61,6 +61,8 @@ class VectorEnv:
         fresh one.
       task_kwargs: optional task kwargs (`time_limit`, `include_velocity`);
         `random` is set per sub-env from `seed`.
+      env_seeds: optional explicit seed for every sub-env (length
+        `num_envs`), instead of drawing them from `seed`.
 
     Raises:
       ValueError: for `num_envs < 1`, `random` in `task_kwargs`, or any bad
@@ -74,9 +76,12 @@ class VectorEnv:
       raise ValueError('VectorEnv seeds its sub-envs from `seed`; do not pass '
                        "task_kwargs['random'].")
     self.num_envs = int(num_envs)
-    self.env_seeds = tuple(
-        int(s) for s in np.random.SeedSequence(seed).generate_state(
-            self.num_envs))
+    if env_seeds is None:
+      env_seeds = np.random.SeedSequence(seed).generate_state(self.num_envs)
+    elif len(env_seeds) != self.num_envs:
+      raise ValueError(f'env_seeds has {len(env_seeds)} seeds for '
+                       f'{self.num_envs} sub-envs.')
+    self.env_seeds = tuple(int(s) for s in env_seeds)
     self._envs = [
         hetero_suite.load(domain_name, task_name,
                           task_kwargs=dict(task_kwargs, random=s))
@@ -114,6 +119,21 @@ class VectorEnv:
       m, d = e.physics.model.ptr, e.physics.data.ptr
       self._views.append((m, d, d.ctrl, d.qpos[:n], d.qvel[:n],
                           d.geom_xpos[self._tip_id], d.warning.number))
+
+  @classmethod
+  def for_seeds(cls, domain_name, task_name, seeds, envs_per_seed,
+                task_kwargs=None):
+    """One VectorEnv for several independent runs (seeds).
+
+    Sub-envs `[k * envs_per_seed, (k + 1) * envs_per_seed)` belong to run
+    `seeds[k]`, and their seeds depend on `seeds[k]` alone, so a run's
+    environments are the same whichever other runs share the batch.
+    """
+    env_seeds = [s for seed in seeds for s in
+                 np.random.SeedSequence(int(seed)).generate_state(
+                     envs_per_seed)]
+    return cls(domain_name, task_name, len(seeds) * envs_per_seed,
+               task_kwargs=task_kwargs, env_seeds=env_seeds)
 
   # -------------------------------------------------------------------------
 

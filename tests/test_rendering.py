@@ -41,3 +41,13 @@ def test_cli_bad_domain_is_one_line(tmp_path):
   assert proc.returncode != 0
   assert 'Traceback' not in proc.stderr
   assert proc.stderr.strip().count('\n') == 0 and 'nope4' in proc.stderr
+
+
+def test_save_rollout_mp4(tmp_path):
+  pytest.importorskip('imageio_ffmpeg')
+  env = hetero_suite.load('reacher2', 'g', task_kwargs={'random': 0})
+  path = tmp_path / 'r.mp4'
+  rendering.save_rollout(env, rendering.random_policy(np.random.RandomState(0)),
+                         str(path), num_steps=4, height=32, width=32)
+  assert path.stat().st_size > 0
+  assert sorted(os.listdir(tmp_path)) == ['r.mp4']

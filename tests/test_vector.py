@@ -150,3 +150,12 @@ def test_bad_task_and_seed_kwarg():
     hetero_suite.VectorEnv('reacher2', 'g', 2, task_kwargs={'random': 1})
   with pytest.raises(RuntimeError, match='reset'):
     hetero_suite.VectorEnv('reacher2', 'g', 1).step(np.zeros((1, 2)))
+
+
+def test_for_seeds_blocks_depend_on_their_seed_alone():
+  together = hetero_suite.VectorEnv.for_seeds('reacher2', 'g', [3, 7, 9], 2)
+  alone = hetero_suite.VectorEnv.for_seeds('reacher2', 'g', [7], 2)
+  assert together.env_seeds[2:4] == alone.env_seeds
+  np.testing.assert_array_equal(together.reset()[2:4], alone.reset())
+  with pytest.raises(ValueError, match='env_seeds has 1 seeds for 2'):
+    hetero_suite.VectorEnv('reacher2', 'g', 2, env_seeds=[1])

@@ -1,0 +1,159 @@
+"""The agent interface the training loop depends on, and the agent registry.
+
+As acme's `core.py`, a few small abstract methods with documented contracts.
+Every agent here trains R independent runs (seeds) at once: arrays carry a
+leading seed axis R and an environment axis B, `[R, B, ...]`. The loop
+(`agents.loop.train`) calls, per control step:
+
+    actions = agent.act(obs)                       # [R, B, act_dim]
+    ... step the environments ...
+    agent.observe(Transition(...))
+    metrics = agent.update()                       # None until ready
+
+Any class that implements this interface plugs into the loop and the
+launcher; register it by name with `register`, or name it by import path
+(`my_pkg.my_module:MyAgent`) where a method name is expected.
+"""
+
+import abc
+import dataclasses
+import importlib
+from typing import Any, Callable, Dict, Optional
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Transition:
+  """One control step of every env of every run.
+
+  Attributes:
+    obs: observations the actions were chosen on, [R, B, obs_dim].
+    actions: the actions taken, [R, B, act_dim].
+    reward: [R, B].
+    terminated: [R, B] bool; the episode ended in a true terminal state
+      (no bootstrap).
+    truncated: [R, B] bool; the time limit ended the episode (bootstrap
+      from `final_obs`).
+    next_obs: [R, B, obs_dim]; after an auto-reset, the new episode's first
+      observation.
+    final_obs: [R, B, obs_dim]; the ended episode's last observation where
+      `terminated | truncated`, NaN elsewhere.
+  """
+
+  obs: np.ndarray
+  actions: np.ndarray
+  reward: np.ndarray
+  terminated: np.ndarray
+  truncated: np.ndarray
+  next_obs: np.ndarray
+  final_obs: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskInfo:
+  """What an agent is told about the task it learns.
+
+  Attributes:
+    task_id: `domain/task`, e.g. `insert4/g`.
+    state_names: one name per observation dim (`hetero_suite.StateSpec`).
+    action_names: one name per action dim.
+  """
+
+  task_id: str
+  state_names: tuple
+  action_names: tuple
+
+  @property
+  def obs_dim(self) -> int:
+    return len(self.state_names)
+
+  @property
+  def act_dim(self) -> int:
+    return len(self.action_names)
+
+
+class Agent(abc.ABC):
+  """R independent learners behind one batched interface."""
+
+  num_seeds: int
+
+  @abc.abstractmethod
+  def act(self, obs: np.ndarray) -> np.ndarray:
+    """Actions for observations [R, B, obs_dim], in the action bounds."""
+
+  @abc.abstractmethod
+  def observe(self, transition: Transition) -> None:
+    """Records one step of every env of every run."""
+
+  @abc.abstractmethod
+  def update(self) -> Optional[Dict[str, np.ndarray]]:
+    """Learns if enough has been observed; returns metrics or None.
+
+    Metrics are arrays with a leading seed axis [R], e.g. `losses/policy`.
+    """
+
+  def freeze(self, seed_mask: np.ndarray) -> None:
+    """Stops learning for the runs where `seed_mask` [R] is True.
+
+    The loop freezes a run once it has its budget of episodes, so that a
+    run's model does not depend on how long the other runs in the batch
+    take. The default raises: an agent that learns must support it.
+    """
+    raise NotImplementedError
+
+  @abc.abstractmethod
+  def save(self, path: str) -> None:
+    """Writes a checkpoint to `path` atomically."""
+
+  @abc.abstractmethod
+  def restore(self, path: str) -> None:
+    """Loads a checkpoint written by `save`."""
+
+
+# Factory signature: factory(task: TaskInfo, seeds: sequence of int,
+#   config: dict-like or None, **kwargs) -> Agent.
+AgentFactory = Callable[..., Agent]
+_REGISTRY: Dict[str, AgentFactory] = {}
+
+
+def register(name: str, factory: AgentFactory) -> None:
+  """Registers an agent factory under a method name (as in configs)."""
+  if name in _REGISTRY and _REGISTRY[name] is not factory:
+    raise ValueError(f'Agent name {name!r} is already registered.')
+  _REGISTRY[name] = factory
+
+
+def registered_names():
+  return tuple(sorted(_REGISTRY))
+
+
+def resolve(name: str) -> AgentFactory:
+  """The factory for a registered name or a `module.path:Attribute`.
+
+  Raises:
+    ValueError: for an unknown name or an import path that does not resolve
+      to a callable; the message lists the registered names.
+  """
+  if name in _REGISTRY:
+    return _REGISTRY[name]
+  if ':' in name:
+    module_name, _, attr = name.partition(':')
+    try:
+      module = importlib.import_module(module_name)
+    except ImportError as err:
+      raise ValueError(f'Cannot import agent module {module_name!r} from '
+                       f'{name!r}: {err}.') from None
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+      raise ValueError(f'{name!r} does not name a callable agent factory.')
+    return factory
+  raise ValueError(f'Unknown agent {name!r}; registered agents: '
+                   f'{", ".join(registered_names())}, or an import path '
+                   "'my_pkg.my_module:MyAgent'.")
+
+
+def make(name: str, task: TaskInfo, seeds, config: Any = None,
+         **kwargs) -> Agent:
+  """Builds the agent `name` for `task` with one run per seed."""
+  return resolve(name)(task, seeds, config, **kwargs)

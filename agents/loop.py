@@ -1,0 +1,103 @@
+"""The training loop: any `agents.core.Agent` on a seed-batched VectorEnv."""
+
+import dataclasses
+from typing import Callable, Optional
+
+import numpy as np
+
+from agents import core
+
+
+@dataclasses.dataclass
+class EpisodeLog:
+  """The first `episodes` learning episodes of every run.
+
+  Attributes:
+    returns: [R, E] undiscounted episode returns.
+    success: [R, E] bool, whether each episode reached the goal.
+    lengths: [R, E] control steps.
+    env_steps: [R] control steps each run took to finish its E episodes.
+  """
+
+  returns: np.ndarray
+  success: np.ndarray
+  lengths: np.ndarray
+  env_steps: np.ndarray
+
+
+def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
+          on_update: Optional[Callable[[dict, np.ndarray], None]] = None,
+          on_episodes: Optional[Callable[[np.ndarray, np.ndarray], None]] = None,
+          max_env_steps: Optional[int] = None) -> EpisodeLog:
+  """Trains until every run has completed `episodes` learning episodes.
+
+  Args:
+    agent: R = `num_seeds` runs.
+    venv: a `hetero_suite.VectorEnv` of R * B sub-envs, run r owning
+      `[r * B, (r + 1) * B)` (see `VectorEnv.for_seeds`).
+    num_seeds: R.
+    episodes: learning episodes per run. A run that has them is frozen
+      (`agent.freeze`): it stops learning, so its model and its first
+      `episodes` episodes do not depend on the other runs in the batch.
+    on_update: optional `on_update(metrics, episodes_done [R])` after each
+      update.
+    on_episodes: optional `on_episodes(run_index, episode_index)` called with
+      the arrays of episodes that just ended.
+    max_env_steps: optional cap on control steps per run (a safety net).
+
+  Returns:
+    An `EpisodeLog`.
+  """
+  if episodes < 1:
+    raise ValueError(f'episodes must be >= 1, got {episodes}.')
+  num_envs = venv.num_envs // num_seeds
+  if num_envs * num_seeds != venv.num_envs:
+    raise ValueError(f'{venv.num_envs} sub-envs do not split into '
+                     f'{num_seeds} runs.')
+  log = EpisodeLog(np.zeros((num_seeds, episodes)),
+                   np.zeros((num_seeds, episodes), dtype=bool),
+                   np.zeros((num_seeds, episodes), dtype=np.int64),
+                   np.zeros(num_seeds, dtype=np.int64))
+  done_count = np.zeros(num_seeds, dtype=np.int64)
+  shape = (num_seeds, num_envs)
+  obs = venv.reset().reshape(shape + (-1,))
+  steps = 0
+  while (done_count < episodes).any():
+    actions = agent.act(obs)
+    next_obs, reward, terminated, truncated, info = venv.step(
+        actions.reshape(venv.num_envs, -1))
+    active = done_count < episodes
+    log.env_steps += active * num_envs
+    next_obs = next_obs.reshape(shape + (-1,))
+    agent.observe(core.Transition(
+        obs=obs, actions=actions, reward=reward.reshape(shape),
+        terminated=terminated.reshape(shape),
+        truncated=truncated.reshape(shape), next_obs=next_obs,
+        final_obs=info['final_observation'].reshape(shape + (-1,))))
+    ended = (terminated | truncated).reshape(shape)
+    if ended.any():
+      runs, envs = np.nonzero(ended)
+      flat = runs * num_envs + envs
+      rec_runs, rec_idx = [], []
+      for r, i in zip(runs, flat, strict=True):
+        k = done_count[r]
+        if k < episodes:
+          log.returns[r, k] = info['episode_return'][i]
+          log.success[r, k] = info['success'][i]
+          log.lengths[r, k] = info['episode_length'][i]
+          rec_runs.append(r)
+          rec_idx.append(k)
+          done_count[r] += 1
+      if on_episodes is not None and rec_runs:
+        on_episodes(np.asarray(rec_runs), np.asarray(rec_idx))
+      newly_done = (done_count >= episodes) & active
+      if newly_done.any():
+        agent.freeze(newly_done)
+    metrics = agent.update()
+    if metrics is not None and on_update is not None:
+      on_update(metrics, done_count.copy())
+    obs = next_obs
+    steps += 1
+    if max_env_steps is not None and steps >= max_env_steps:
+      break
+  return log

@@ -1,0 +1,67 @@
+"""MLPs whose parameters carry a leading seed axis: R runs in one matmul.
+
+A `BatchedLinear` holds weights [R, in, out] and computes
+`x[r] @ W[r] + b[r]` for every run r with one `torch.baddbmm`, so 20 seeds
+cost about as much as one on a CPU. Each run's parameters are initialised
+from its own generator, and gradients of a sum of per-run losses reach each
+run's parameters from its own loss alone: runs stay independent.
+"""
+
+import math
+from typing import Sequence
+
+import torch
+from torch import nn
+
+
+class BatchedLinear(nn.Module):
+  """R independent affine maps: [R, N, in] -> [R, N, out]."""
+
+  def __init__(self, generators: Sequence[torch.Generator], in_dim: int,
+               out_dim: int, gain: float):
+    super().__init__()
+    weights = []
+    for g in generators:
+      w = torch.empty(out_dim, in_dim)
+      # Orthogonal init with the gains CleanRL's PPO uses (sqrt 2 hidden,
+      # 0.01 policy mean, 1 value), each run from its own generator.
+      nn.init.orthogonal_(w, gain=gain, generator=g)
+      weights.append(w.T)
+    self.weight = nn.Parameter(torch.stack(weights))          # [R, in, out]
+    self.bias = nn.Parameter(torch.zeros(len(generators), 1, out_dim))
+
+  def forward(self, x):
+    return torch.baddbmm(self.bias, x, self.weight)
+
+
+class BatchedMLP(nn.Module):
+  """Three linear layers with two hidden ReLU layers (Table II: 3 layers,
+  64 hidden units)."""
+
+  def __init__(self, generators, in_dim, out_dim, hidden=64, num_layers=3,
+               out_gain=1.0):
+    super().__init__()
+    dims = [in_dim] + [hidden] * (num_layers - 1) + [out_dim]
+    gains = [math.sqrt(2)] * (num_layers - 1) + [out_gain]
+    self.layers = nn.ModuleList(
+        BatchedLinear(generators, a, b, g)
+        for a, b, g in zip(dims[:-1], dims[1:], gains, strict=True))
+
+  def forward(self, x):
+    for layer in self.layers[:-1]:
+      x = torch.relu(layer(x))
+    return self.layers[-1](x)
+
+
+def per_seed_grad_clip_(parameters, max_norm: float) -> torch.Tensor:
+  """Clips each run's gradient to `max_norm` on its own; returns the norms.
+
+  `torch.nn.utils.clip_grad_norm_` takes one norm over all parameters, which
+  would couple the runs through a shared scale.
+  """
+  grads = [p.grad for p in parameters if p.grad is not None]
+  norms = torch.sqrt(sum(g.pow(2).flatten(1).sum(1) for g in grads))
+  scale = torch.clamp(max_norm / (norms + 1e-6), max=1.0)
+  for g in grads:
+    g.mul_(scale.view(-1, *([1] * (g.dim() - 1))))
+  return norms

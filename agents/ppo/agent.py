@@ -1,0 +1,302 @@
+"""PPO for R independent runs at once: the baseline every method builds on.
+
+One `PPO` object trains `len(seeds)` runs. Their actors and critics are
+stacked (`agents.networks.BatchedMLP`), each run with its own generator (for
+the initial weights, the exploration noise and the minibatch order), its own
+observation normaliser, advantage statistics and gradient clip, so a run's
+numbers do not depend on which other runs share the batch
+(`tests/test_ppo.py`).
+
+The update (Sec. IV-A; CleanRL's `ppo_continuous_action.py`):
+1. collect `num_envs * rollout_length` transitions per run;
+2. advantages by GAE (`learning.compute_gae`): a termination stops the
+   return, a truncation bootstraps from V of the final observation;
+3. `update_epochs` passes of `num_minibatches` minibatches, each minimising
+   the clipped surrogate + `vf_coef` * value loss - `ent_coef` * entropy.
+
+Subclasses change one step each: `advantages` (the transfer agent blends in
+a source critic's TD errors, eqs. 11-13) and `extra_actor_loss` (PTF adds
+policy distillation).
+"""
+
+from typing import Dict, Optional
+
+import numpy as np
+import torch
+from torch import nn
+
+from agents import checkpoint
+from agents import core
+from agents import networks
+from agents.normalizer import RunningNormalizer
+from agents.ppo import learning
+from agents.ppo.config import PPOConfig
+
+
+class PPO(core.Agent):
+  """Proximal policy optimisation with a Gaussian policy, R runs at once."""
+
+  def __init__(self, task: core.TaskInfo, seeds, config=None):
+    """Builds the networks and buffers.
+
+    Args:
+      task: the task's names and dims.
+      seeds: one int seed per run.
+      config: a `PPOConfig`, a mapping of its fields, or None for defaults.
+    """
+    self.task = task
+    self.seeds = tuple(int(s) for s in seeds)
+    if not self.seeds:
+      raise ValueError('PPO needs at least one seed.')
+    self.config = PPOConfig.from_any(config)
+    cfg = self.config
+    self.num_seeds = num_seeds = len(self.seeds)
+    self._generators = [torch.Generator().manual_seed(s) for s in self.seeds]
+    obs_dim, act_dim = task.obs_dim, task.act_dim
+    self.actor = networks.BatchedMLP(self._generators, obs_dim, act_dim,
+                                     cfg.hidden, cfg.num_layers,
+                                     out_gain=0.01)
+    self.log_std = nn.Parameter(
+        torch.full((num_seeds, 1, act_dim), float(cfg.init_log_std)))
+    self.critic = networks.BatchedMLP(self._generators, obs_dim, 1,
+                                      cfg.hidden, cfg.num_layers,
+                                      out_gain=1.0)
+    self.optimizer = torch.optim.Adam(self.parameters(), lr=cfg.learning_rate,
+                                      eps=cfg.adam_eps)
+    self.obs_norm = RunningNormalizer(num_seeds, obs_dim)
+    self.frozen = np.zeros(num_seeds, dtype=bool)
+    self.num_updates = np.zeros(num_seeds, dtype=np.int64)
+    shape = (cfg.rollout_length, num_seeds, cfg.num_envs)
+    self._buf = {
+        'obs': np.zeros(shape + (obs_dim,)),        # normalised
+        'actions': np.zeros(shape + (act_dim,)),    # unclipped samples
+        'log_prob': np.zeros(shape),
+        'values': np.zeros(shape),
+        'rewards': np.zeros(shape),
+        'terminated': np.zeros(shape, dtype=bool),
+        'truncated': np.zeros(shape, dtype=bool),
+        'final_values': np.zeros(shape),           # V(final obs) if truncated
+        'raw_obs': np.zeros(shape + (obs_dim,)),
+        'raw_final_obs': np.full(shape + (obs_dim,), np.nan),
+    }
+    self._t = 0
+    self._pending = None
+    self._last_next_obs = None
+
+  # -- networks --------------------------------------------------------------
+
+  def parameters(self):
+    return (list(self.actor.parameters()) + [self.log_std]
+            + list(self.critic.parameters()))
+
+  def _normalize(self, obs):
+    if self.config.norm_obs:
+      obs = self.obs_norm.normalize(obs)
+    return torch.as_tensor(obs, dtype=torch.float32)
+
+  def value(self, obs) -> np.ndarray:
+    """V of raw observations [R, B, obs_dim] -> [R, B]."""
+    with torch.no_grad():
+      return self.critic(self._normalize(obs)).squeeze(-1).double().numpy()
+
+  def policy(self, obs):
+    """Mean [R, B, act_dim] and log std [R, 1, act_dim] on raw observations."""
+    with torch.no_grad():
+      return self.actor(self._normalize(obs)), self.log_std.detach()
+
+  # -- acting ------------------------------------------------------------------
+
+  def act(self, obs, deterministic=False):
+    """Samples actions for obs [R, B, obs_dim]; returns them clipped to [-1, 1].
+
+    In training mode (the default) the running normaliser folds in `obs`
+    and the step is recorded for `observe`. `deterministic=True` returns the
+    policy mean and records nothing (evaluation).
+    """
+    obs = np.asarray(obs, dtype=np.float64)
+    if deterministic:
+      mean, _ = self.policy(obs)
+      return np.clip(mean.double().numpy(), -1.0, 1.0)
+    if self.config.norm_obs:
+      self.obs_norm.update(obs, mask=~self.frozen)
+    z = self._normalize(obs)
+    with torch.no_grad():
+      mean = self.actor(z)
+      std = torch.exp(self.log_std)
+      noise = torch.stack([
+          torch.randn(mean.shape[1:], generator=g) for g in self._generators])
+      actions = mean + std * noise
+      log_prob = learning.gaussian_log_prob(mean, self.log_std, actions)
+      values = self.critic(z).squeeze(-1)
+    self._pending = (obs, z.double().numpy(), actions.double().numpy(),
+                     log_prob.double().numpy(), values.double().numpy())
+    # The env gets the clipped action; the log-prob is of the unclipped
+    # sample, which is what the policy drew (CleanRL does the same).
+    return np.clip(self._pending[2], -1.0, 1.0)
+
+  def observe(self, transition: core.Transition) -> None:
+    if self._pending is None:
+      raise RuntimeError('observe() must follow act().')
+    raw_obs, z, actions, log_prob, values = self._pending
+    self._pending = None
+    t, buf = self._t, self._buf
+    buf['raw_obs'][t] = raw_obs
+    buf['obs'][t] = z
+    buf['actions'][t] = actions
+    buf['log_prob'][t] = log_prob
+    buf['values'][t] = values
+    buf['rewards'][t] = transition.reward
+    buf['terminated'][t] = transition.terminated
+    buf['truncated'][t] = transition.truncated
+    truncated = np.asarray(transition.truncated, dtype=bool)
+    buf['raw_final_obs'][t] = np.where(
+        (truncated | transition.terminated)[..., None],
+        transition.final_obs, np.nan)
+    buf['final_values'][t] = 0.0
+    if truncated.any():
+      # Bootstrap a time-limit end from V of its final observation.
+      final = np.where(truncated[..., None], transition.final_obs, 0.0)
+      buf['final_values'][t] = np.where(truncated, self.value(final), 0.0)
+    self._last_next_obs = np.asarray(transition.next_obs, dtype=np.float64)
+    self._t += 1
+
+  # -- learning ----------------------------------------------------------------
+
+  def next_values(self):
+    """V(s_{t+1}) for every stored step [T, R, B] (see `learning.td_errors`)."""
+    buf = self._buf
+    next_values = np.empty_like(buf['values'])
+    next_values[:-1] = buf['values'][1:]
+    next_values[-1] = self.value(self._last_next_obs)
+    return np.where(buf['truncated'], buf['final_values'], next_values)
+
+  def advantages(self):
+    """GAE advantages and returns [T, R, B] of the stored rollout."""
+    cfg, buf = self.config, self._buf
+    return learning.compute_gae(
+        buf['rewards'], buf['values'], self.next_values(), buf['terminated'],
+        buf['truncated'], cfg.gamma, cfg.gae_lambda)
+
+  def extra_actor_loss(self, mb) -> torch.Tensor:
+    """Per-run extra term of the actor loss [R]; PPO has none."""
+    del mb
+    return torch.zeros(self.num_seeds)
+
+  def update(self) -> Optional[Dict[str, np.ndarray]]:
+    cfg = self.config
+    if self._t < cfg.rollout_length:
+      return None
+    advantages, returns = self.advantages()
+    buf = self._buf
+    n = cfg.rollout_length * cfg.num_envs
+
+    def flat(x):  # [T, R, B, ...] -> [R, T * B, ...]
+      x = np.moveaxis(x, 0, 1)
+      return torch.as_tensor(
+          x.reshape((self.num_seeds, n) + x.shape[3:]), dtype=torch.float32)
+
+    batch = {'obs': flat(buf['obs']), 'actions': flat(buf['actions']),
+             'log_prob': flat(buf['log_prob']), 'advantages': flat(advantages),
+             'returns': flat(returns), 'raw_obs': flat(buf['raw_obs'])}
+    frozen_state = self._snapshot_frozen()
+    mb_size = n // cfg.num_minibatches
+    seeds = torch.arange(self.num_seeds)[:, None]
+    stats = {k: [] for k in ('losses/policy', 'losses/value',
+                             'losses/entropy', 'losses/extra',
+                             'losses/approx_kl', 'losses/clip_frac',
+                             'losses/grad_norm')}
+    for _ in range(cfg.update_epochs):
+      order = torch.stack([torch.randperm(n, generator=g)
+                           for g in self._generators])
+      for start in range(0, n, mb_size):
+        idx = order[:, start:start + mb_size]
+        mb = {k: v[seeds, idx] for k, v in batch.items()}
+        mean = self.actor(mb['obs'])
+        new_log_prob = learning.gaussian_log_prob(mean, self.log_std,
+                                                  mb['actions'])
+        adv = mb['advantages']
+        if cfg.norm_adv:
+          adv = learning.normalize_advantages(adv)
+        pg_loss = learning.clipped_surrogate_loss(
+            new_log_prob, mb['log_prob'], adv, cfg.clip_coef)
+        v_loss = learning.value_loss(self.critic(mb['obs']).squeeze(-1),
+                                     mb['returns'])
+        entropy = learning.gaussian_entropy(self.log_std).squeeze(-1)
+        extra = self.extra_actor_loss(mb)
+        per_seed = (pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
+                    + extra)
+        self.optimizer.zero_grad()
+        # The sum of per-run losses: each run's parameters get the gradient
+        # of its own loss alone.
+        per_seed.sum().backward()
+        grad_norm = networks.per_seed_grad_clip_(self.parameters(),
+                                                 cfg.max_grad_norm)
+        self.optimizer.step()
+        with torch.no_grad():
+          log_ratio = new_log_prob - mb['log_prob']
+          stats['losses/approx_kl'].append(
+              ((log_ratio.exp() - 1) - log_ratio).mean(-1))
+          stats['losses/clip_frac'].append(
+              ((log_ratio.exp() - 1).abs() > cfg.clip_coef).float().mean(-1))
+        stats['losses/policy'].append(pg_loss.detach())
+        stats['losses/value'].append(v_loss.detach())
+        stats['losses/entropy'].append(entropy.detach())
+        stats['losses/extra'].append(extra.detach())
+        stats['losses/grad_norm'].append(grad_norm.detach())
+    self._restore_frozen(frozen_state)
+    self.num_updates += ~self.frozen
+    self._t = 0
+    return {k: torch.stack(v).mean(0).double().numpy()
+            for k, v in stats.items()}
+
+  # -- freezing ---------------------------------------------------------------
+
+  def freeze(self, seed_mask):
+    self.frozen |= np.asarray(seed_mask, dtype=bool)
+
+  def _snapshot_frozen(self):
+    if not self.frozen.any():
+      return None
+    idx = torch.as_tensor(np.flatnonzero(self.frozen))
+    return idx, [p.detach()[idx].clone() for p in self.parameters()]
+
+  def _restore_frozen(self, snapshot):
+    # Adam's momentum moves parameters even with zero gradients, so a
+    # frozen run's parameters are put back after the update.
+    if snapshot is None:
+      return
+    idx, values = snapshot
+    with torch.no_grad():
+      for p, v in zip(self.parameters(), values, strict=True):
+        p[idx] = v
+
+  # -- checkpoints ---------------------------------------------------------------
+
+  def state_dict(self):
+    return {
+        'actor': self.actor.state_dict(),
+        'critic': self.critic.state_dict(),
+        'log_std': self.log_std.detach().clone(),
+        'obs_norm': {k: torch.as_tensor(v)
+                     for k, v in self.obs_norm.state_dict().items()},
+        'optimizer': self.optimizer.state_dict(),
+        'num_updates': torch.as_tensor(self.num_updates),
+    }
+
+  def load_state_dict(self, state):
+    self.actor.load_state_dict(state['actor'])
+    self.critic.load_state_dict(state['critic'])
+    with torch.no_grad():
+      self.log_std.copy_(state['log_std'])
+    self.obs_norm.load_state_dict(
+        {k: v.numpy() for k, v in state['obs_norm'].items()})
+    if 'optimizer' in state:
+      self.optimizer.load_state_dict(state['optimizer'])
+    self.num_updates = state['num_updates'].numpy().copy()
+
+  def save(self, path, seed_indices=None):
+    """Writes a checkpoint; `seed_indices` keeps only those runs."""
+    checkpoint.save(path, self, seed_indices)
+
+  def restore(self, path):
+    checkpoint.restore(path, self)

@@ -1,0 +1,96 @@
+"""PPO's configuration (Table II of the paper, and CleanRL's defaults)."""
+
+import dataclasses
+from typing import Any, Mapping
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+  """Hyperparameters of PPO, shared by every method built on it.
+
+  Attributes:
+    num_envs: environments per run (seed).
+    rollout_length: control steps per env between updates; an update learns
+      from num_envs * rollout_length transitions per run.
+    gamma: discount (Table II: 0.99).
+    gae_lambda: GAE's lambda (not in the paper; CleanRL's 0.95).
+    learning_rate: Adam's step size (Table II: 1e-3).
+    adam_eps: Adam's epsilon (CleanRL: 1e-5).
+    update_epochs: passes over each rollout.
+    num_minibatches: minibatches per pass.
+    clip_coef: PPO's ratio clip.
+    vf_coef: weight of the critic's loss.
+    ent_coef: weight of the entropy bonus.
+    max_grad_norm: per-run gradient norm clip.
+    hidden: hidden units per layer (Table II: 64).
+    num_layers: linear layers per network (Table II: 3).
+    init_log_std: initial log standard deviation of the policy.
+    norm_obs: normalise observations with running statistics.
+    norm_adv: standardise advantages per minibatch.
+  """
+
+  num_envs: int = 8
+  rollout_length: int = 128
+  gamma: float = 0.99
+  gae_lambda: float = 0.95
+  learning_rate: float = 1e-3
+  adam_eps: float = 1e-5
+  update_epochs: int = 10
+  num_minibatches: int = 4
+  clip_coef: float = 0.2
+  vf_coef: float = 0.5
+  ent_coef: float = 0.0
+  max_grad_norm: float = 0.5
+  hidden: int = 64
+  num_layers: int = 3
+  init_log_std: float = 0.0
+  norm_obs: bool = True
+  norm_adv: bool = True
+
+  def __post_init__(self):
+    for name in ('num_envs', 'rollout_length', 'update_epochs',
+                 'num_minibatches', 'hidden', 'num_layers'):
+      value = getattr(self, name)
+      if not isinstance(value, int) or value < 1:
+        raise ValueError(f'PPOConfig.{name} must be an integer >= 1, got '
+                         f'{value!r}.')
+    if self.num_layers < 2:
+      raise ValueError(f'PPOConfig.num_layers must be >= 2, got '
+                       f'{self.num_layers}.')
+    if (self.num_envs * self.rollout_length) % self.num_minibatches:
+      raise ValueError(
+          f'num_envs * rollout_length ({self.num_envs * self.rollout_length})'
+          f' must divide into num_minibatches ({self.num_minibatches}).')
+    if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
+      raise ValueError(f'gamma must be in (0, 1] and gae_lambda in [0, 1], '
+                       f'got {self.gamma}, {self.gae_lambda}.')
+    if self.learning_rate <= 0 or self.clip_coef <= 0:
+      raise ValueError('learning_rate and clip_coef must be positive, got '
+                       f'{self.learning_rate}, {self.clip_coef}.')
+
+  @classmethod
+  def from_any(cls, config: Any = None, **overrides) -> 'PPOConfig':
+    """From None, a PPOConfig, or a mapping (a dict or ConfigDict).
+
+    Raises:
+      ValueError: for a key that is not a field, naming the valid ones.
+    """
+    if config is None:
+      values = {}
+    elif isinstance(config, cls):
+      values = dataclasses.asdict(config)
+    elif isinstance(config, Mapping) or hasattr(config, 'to_dict'):
+      values = dict(config.to_dict() if hasattr(config, 'to_dict')
+                    else config)
+    else:
+      raise ValueError(f'Expected a PPOConfig or a mapping, got {config!r}.')
+    values.update(overrides)
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - fields)
+    if unknown:
+      raise ValueError(f'Unknown PPO config keys {unknown}; valid keys: '
+                       f'{sorted(fields)}.')
+    return cls(**values)
+
+  def to_dict(self) -> Mapping[str, Any]:
+    return dataclasses.asdict(self)
