@@ -1,0 +1,41 @@
+"""Evaluation of trained runs: deterministic episodes on fresh seeds."""
+
+import numpy as np
+
+import hetero_suite
+
+
+def evaluate(agent, task_id, episodes=100, envs_per_seed=10, seed=10_000):
+  """Success rate and mean return of every run's deterministic policy.
+
+  Args:
+    agent: an agent with `act(obs, deterministic=True)` and `num_seeds`.
+    task_id: `domain/task`.
+    episodes: evaluation episodes per run (a multiple of `envs_per_seed`).
+    envs_per_seed: sub-envs per run.
+    seed: base seed of the evaluation envs (distinct from training seeds).
+
+  Returns:
+    (success [R], mean_return [R]).
+  """
+  domain, task = task_id.split('/')
+  runs = agent.num_seeds
+  venv = hetero_suite.VectorEnv.for_seeds(
+      domain, task, [seed + r for r in range(runs)], envs_per_seed)
+  per_env = -(-episodes // envs_per_seed)
+  counts = np.zeros((runs, envs_per_seed), dtype=np.int64)
+  success = np.zeros((runs, envs_per_seed))
+  returns = np.zeros((runs, envs_per_seed))
+  obs = venv.reset().reshape(runs, envs_per_seed, -1)
+  while (counts < per_env).any():
+    actions = agent.act(obs, deterministic=True)
+    obs, _, terminated, truncated, info = venv.step(
+        actions.reshape(venv.num_envs, -1))
+    obs = obs.reshape(runs, envs_per_seed, -1)
+    done = (terminated | truncated).reshape(runs, envs_per_seed)
+    take = done & (counts < per_env)
+    success += take * info['success'].reshape(runs, envs_per_seed)
+    returns += take * info['episode_return'].reshape(runs, envs_per_seed)
+    counts += take
+  total = counts.sum(1)
+  return success.sum(1) / total, returns.sum(1) / total

@@ -1,0 +1,1 @@
+"""Pretrained source models and reference scores of hetero-suite."""
