@@ -8,8 +8,11 @@ setuptools.setup(
     description=('A dm_control benchmark suite for transfer RL across tasks '
                  'with heterogeneous state and action spaces.'),
     packages=setuptools.find_packages(include=['hetero_suite', 'hetero_suite.*',
+                                               'configs', 'baselines',
                                                'agents', 'agents.*',
                                                'launch', 'launch.*']),
+    package_data={'baselines': ['sources/*.pt', 'sources/*.json',
+                               'scores/*.json']},
     python_requires='>=3.10',
     install_requires=[
         'dm-control>=1.0.52',

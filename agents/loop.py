@@ -41,8 +41,8 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
       `episodes` episodes do not depend on the other runs in the batch.
     on_update: optional `on_update(metrics, episodes_done [R])` after each
       update.
-    on_episodes: optional `on_episodes(run_index, episode_index)` called with
-      the arrays of episodes that just ended.
+    on_episodes: optional `on_episodes(runs, returns, success)` with arrays
+      of the learning episodes that just ended (those within the budget).
     max_env_steps: optional cap on control steps per run (a safety net).
 
   Returns:
@@ -78,18 +78,18 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
     if ended.any():
       runs, envs = np.nonzero(ended)
       flat = runs * num_envs + envs
-      rec_runs, rec_idx = [], []
+      rec_runs = []
       for r, i in zip(runs, flat, strict=True):
         k = done_count[r]
         if k < episodes:
           log.returns[r, k] = info['episode_return'][i]
           log.success[r, k] = info['success'][i]
           log.lengths[r, k] = info['episode_length'][i]
-          rec_runs.append(r)
-          rec_idx.append(k)
+          rec_runs.append((r, k))
           done_count[r] += 1
       if on_episodes is not None and rec_runs:
-        on_episodes(np.asarray(rec_runs), np.asarray(rec_idx))
+        r, k = np.asarray(rec_runs).T
+        on_episodes(r, log.returns[r, k], log.success[r, k])
       newly_done = (done_count >= episodes) & active
       if newly_done.any():
         agent.freeze(newly_done)

@@ -39,3 +39,4 @@ def atomic_open(path, mode='wb'):
     if os.path.exists(tmp):
       os.unlink(tmp)
     raise
+

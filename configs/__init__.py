@@ -1,0 +1,1 @@
+"""Experiment configs: one get_config() per experiment of the paper."""

@@ -1,0 +1,44 @@
+"""The base config every experiment of the paper derives from.
+
+Override any field on the command line:
+    python -m launch.run --config=configs/insert4.py --config.num_seeds=5
+"""
+
+import ml_collections
+
+from agents.ppo.config import PPOConfig
+
+# The paper's six methods (Sec. IV-A): PPO, the proposed agent at four
+# transfer weights alpha (eq. 13), and PTF.
+PAPER_METHODS = 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1,ptf'
+SOURCES = 'reacher2/G1,reacher2/G2,reacher2/G3,reacher2/G4'
+
+
+def get_config():
+  """Returns the base config."""
+  config = ml_collections.ConfigDict()
+  config.name = 'base'  # Experiment name; the default workdir's name.
+  config.targets = 'reacher3/g'  # Comma-separated target task ids.
+  config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
+  # Directory of the source models, one `<domain>_<task>.pt` per source.
+  config.sources_dir = 'baselines/sources'
+  config.methods = PAPER_METHODS  # Comma-separated method names.
+  config.num_seeds = 20  # Independent runs per method and target (paper: 20).
+  config.seed_offset = 0  # Runs use seeds seed_offset .. + num_seeds - 1.
+  config.episodes = 1000  # Learning episodes per run.
+  config.time_limit = 2.0  # Seconds per episode (100 control steps).
+  # Runs per job: a (target, method) pair's runs train batched in one
+  # process; 0 puts all of them in one job.
+  config.seeds_per_job = 0
+  config.num_workers = 2  # Local worker processes (this machine: 2 cores).
+  # After training, export each target's best run (by deterministic
+  # success on 100 fresh episodes) as a source model into this directory;
+  # empty: no export (used by configs/sources.py).
+  config.export_sources_to = ''
+  config.ppo = ml_collections.ConfigDict(PPOConfig().to_dict())  # Table II.
+  # The proposed agent (issue #6), once it lands.
+  config.apgt = ml_collections.ConfigDict({
+      'archive_size': 1024,  # K, latest target states kept (Alg. 2).
+      'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
+  })
+  return config

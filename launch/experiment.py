@@ -1,0 +1,123 @@
+"""An experiment config, validated, and the jobs it consists of.
+
+A job trains one method on one target for a block of seeds, all batched in
+one process. Seeds are independent, so how runs are split into jobs never
+changes a run's numbers.
+"""
+
+import dataclasses
+import os
+from typing import List, Tuple
+
+import hetero_suite
+from launch import methods as methods_lib
+
+# Config keys that do not change any result: a workdir may be resumed with
+# other values for them.
+EXECUTION_KEYS = ('num_workers', 'seeds_per_job')
+
+
+def _split(text):
+  return [p.strip() for p in str(text).split(',') if p.strip()]
+
+
+def parse_task(task_id: str) -> Tuple[str, str]:
+  """`insert4/g` -> ('insert4', 'g'); ValueError for an unknown task."""
+  if task_id.count('/') != 1:
+    raise ValueError(f'Task id {task_id!r} must be domain/task, e.g. '
+                     'insert4/g.')
+  domain, task = task_id.split('/')
+  hetero_suite.parse_domain(domain)
+  kind = hetero_suite.parse_domain(domain)[0]
+  if task not in hetero_suite.DOMAINS[kind].SUITE:
+    raise ValueError(f'Unknown task {task!r} in {task_id!r}; valid tasks: '
+                     f'{", ".join(hetero_suite.DOMAINS[kind].SUITE)}.')
+  return domain, task
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+  """One (target, method, block of seeds)."""
+
+  target: str
+  method: str
+  seeds: Tuple[int, ...]
+
+  @property
+  def key(self) -> str:
+    """A file-name-safe id, e.g. `insert4_g__ppo__s0-19`."""
+    return (f'{self.target.replace("/", "_")}__{self.method.replace(":", "-")}'
+            f'__s{self.seeds[0]}-{self.seeds[-1]}')
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+  """A validated config."""
+
+  config: object
+  targets: Tuple[str, ...]
+  sources: Tuple[str, ...]
+  methods: Tuple[methods_lib.Method, ...]
+  unavailable: Tuple[methods_lib.Method, ...]
+
+  @property
+  def seeds(self) -> Tuple[int, ...]:
+    c = self.config
+    return tuple(range(c.seed_offset, c.seed_offset + c.num_seeds))
+
+  def jobs(self) -> List[Job]:
+    per_job = self.config.seeds_per_job or len(self.seeds)
+    seeds = self.seeds
+    return [Job(t, m.name, seeds[i:i + per_job])
+            for t in self.targets for m in self.methods
+            for i in range(0, len(seeds), per_job)]
+
+  def source_path(self, source_id: str) -> str:
+    return os.path.join(self.config.sources_dir,
+                        source_id.replace('/', '_') + '.pt')
+
+
+def build(config) -> Experiment:
+  """Validates `config`.
+
+  Raises:
+    ValueError: one line naming the offending value and the valid choices.
+  """
+  c = config
+  for key in ('num_seeds', 'episodes', 'num_workers'):
+    value = c[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+      raise ValueError(f'{key} must be an integer >= 1, got {value!r}.')
+  if c.seeds_per_job < 0:
+    raise ValueError(f'seeds_per_job must be >= 0, got {c.seeds_per_job}.')
+  if c.time_limit <= 0:
+    raise ValueError(f'time_limit must be positive, got {c.time_limit}.')
+  targets = tuple(_split(c.targets))
+  if not targets:
+    raise ValueError('targets is empty; give e.g. insert4/g,insert4/g_prime.')
+  for task_id in targets:
+    parse_task(task_id)
+  sources = tuple(_split(c.sources))
+  for task_id in sources:
+    parse_task(task_id)
+  parsed = [methods_lib.parse(m) for m in _split(c.methods)]
+  if not parsed:
+    raise ValueError(f'methods is empty; valid: '
+                     f'{", ".join(methods_lib.PAPER_METHODS)}.')
+  available = tuple(m for m in parsed if m.available)
+  unavailable = tuple(m for m in parsed if not m.available)
+  if not available:
+    raise ValueError(
+        'None of the methods is available yet: ' + ', '.join(
+            f'{m.name} (issue #{m.pending_issue})' for m in unavailable)
+        + '; available: ppo.')
+  experiment = Experiment(c, targets, sources, available, unavailable)
+  if any(m.uses_sources for m in available):
+    if not sources:
+      raise ValueError('Transfer methods need sources; sources is empty.')
+    for source_id in sources:
+      path = experiment.source_path(source_id)
+      if not os.path.exists(path):
+        raise ValueError(f'No source model for {source_id}: {path} does not '
+                         'exist (train it with configs/sources.py).')
+  return experiment

@@ -1,0 +1,70 @@
+"""Method names in configs, and which agent each resolves to.
+
+`ppo` is PPO; `apgt_a<alpha>` is the paper's adaptive policy-gradient
+transfer agent with transfer weight alpha (eq. 13), e.g. `apgt_a0.5`; `ptf`
+is PTF; any registered agent name or import path (`pkg.module:Agent`) works
+too.
+"""
+
+import dataclasses
+import re
+from typing import Any, Dict
+
+import agents
+
+PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
+                 'ptf')
+# The issue that brings each paper method that is not implemented yet.
+_PENDING_ISSUE = {'apgt': 6, 'ptf': 7}
+_APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
+
+
+@dataclasses.dataclass(frozen=True)
+class Method:
+  """A config's method name resolved to an agent.
+
+  Attributes:
+    name: as in the config, e.g. `apgt_a0.5`.
+    agent: the registered agent name or import path, e.g. `apgt`.
+    kwargs: extra keyword arguments of the agent factory, e.g. alpha.
+    uses_sources: whether the agent transfers from source models.
+  """
+
+  name: str
+  agent: str
+  kwargs: Dict[str, Any]
+  uses_sources: bool
+
+  @property
+  def available(self) -> bool:
+    if ':' in self.agent:
+      return True
+    return self.agent in agents.registered_names()
+
+  @property
+  def pending_issue(self):
+    return _PENDING_ISSUE.get(self.agent)
+
+
+def parse(name: str) -> Method:
+  """Resolves a method name.
+
+  Raises:
+    ValueError: for a name that is neither a paper method, a registered
+      agent, nor an import path; the message lists the valid names.
+  """
+  match = _APGT.match(name)
+  if match:
+    alpha = float(match.group(1))
+    if not 0.0 <= alpha <= 1.0:
+      raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
+    return Method(name, 'apgt', {'alpha': alpha}, True)
+  if name == 'ptf':
+    return Method(name, 'ptf', {}, True)
+  if name in agents.registered_names() or ':' in name:
+    return Method(name, name, {}, False)
+  raise ValueError(
+      f'Unknown method {name!r}; valid: {", ".join(PAPER_METHODS)} (or '
+      f'apgt_a<alpha> for any alpha in [0, 1]), registered agents '
+      f'{", ".join(agents.registered_names())}, or an import path '
+      "'my_pkg.my_module:MyAgent'.")

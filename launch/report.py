@@ -1,0 +1,331 @@
+"""Reports of finished sweeps: the paper's tables, IQM with CIs, and plots.
+
+    python -m launch.report WORKDIR [WORKDIR_OR_SCORES.json ...] [--out=DIR]
+
+Each input is a sweep's workdir or a `report.json` (such as the reference
+scores in `baselines/scores/`); several are put side by side, each method
+labelled with its input's name. Writes into `--out` (default: the first
+workdir):
+- `report.md`: per target, the paper's Tables III/IV format (averaged reward
+  and success in five phases, 20/40/60/80/100% of training) and the
+  final-phase success as an interquartile mean with a 95% stratified
+  bootstrap interval (`launch.stats`);
+- `report.json`: the same, machine-readable (see `build_results`);
+- `curves.png`: averaged reward and success against learning episode, one
+  line per method, with a 95% band over runs (the paper's Figs. 8-22);
+- `selection.png`: for transfer methods, the share of updates that selected
+  each source per episode (the paper's Figs. 13, 15, ..., 23).
+"""
+
+import collections
+import glob
+import json
+import os
+
+from absl import app
+from absl import flags
+import numpy as np
+
+from hetero_suite import atomic
+from launch import stats
+
+NUM_PHASES = 5
+
+
+def load_records(workdir):
+  """Groups a workdir's job records by (target, method), seeds in order."""
+  groups = collections.defaultdict(list)
+  for path in sorted(glob.glob(os.path.join(workdir, 'runs', '*.json'))):
+    with open(path) as f:
+      record = json.load(f)
+    groups[(record['target'], record['method'])].append(record)
+  merged = {}
+  for key, records in groups.items():
+    records.sort(key=lambda r: r['seeds'][0])
+    merged[key] = {
+        'seeds': sum((r['seeds'] for r in records), []),
+        'returns': np.concatenate([np.asarray(r['returns']) for r in records]),
+        'success': np.concatenate([np.asarray(r['success']) for r in records]),
+        'env_steps': sum(sum(r['env_steps']) for r in records),
+        'episodes': records[0]['episodes'],
+        'sources': records[0].get('sources', []),
+        'records': records,
+    }
+  return merged
+
+
+def phase_means(x):
+  """Means over runs and episodes in five equal phases of training: [5]."""
+  return [float(np.mean(p)) for p in np.array_split(x, NUM_PHASES, axis=1)]
+
+
+def selection_shares(records, sources, episodes):
+  """{source: [share in each phase]} of the updates' selected sources.
+
+  Returns None when no update selected a source (not a transfer method).
+  """
+  counts = np.zeros((NUM_PHASES, len(sources)))
+  for record in records:
+    selected = record['updates'].get('selected') or []
+    done = record['updates']['episodes_done'][:len(selected)]
+    for sel, ep in zip(selected, done, strict=True):
+      for s, e in zip(sel, ep, strict=True):
+        if s >= 0:
+          phase = min(NUM_PHASES - 1, e * NUM_PHASES // max(episodes, 1))
+          counts[phase, s] += 1
+  if not counts.any():
+    return None
+  shares = counts / np.maximum(counts.sum(1, keepdims=True), 1)
+  return {src: shares[:, i].round(4).tolist()
+          for i, src in enumerate(sources)}
+
+
+def build_results(groups, label=None):
+  """The `results` entries of report.json, one per (target, method)."""
+  results = []
+  for (target, method), g in sorted(groups.items()):
+    final = np.array_split(g['success'], NUM_PHASES, axis=1)[-1].mean(1)
+    entry = {
+        'target': target,
+        'method': method if label is None else f'{method} [{label}]',
+        'num_seeds': len(g['seeds']),
+        'episodes': g['episodes'],
+        'env_steps': int(g['env_steps']),
+        'phases': {'reward': phase_means(g['returns']),
+                   'success': phase_means(g['success'])},
+        'final_success': {
+            'iqm': stats.iqm(final),
+            'ci95': list(stats.stratified_bootstrap_ci(final)),
+        },
+        'selection': selection_shares(g['records'], g['sources'],
+                                      g['episodes']),
+    }
+    results.append(entry)
+  return results
+
+
+def _load_input(path):
+  """(label, results, curves) of a workdir or a report.json."""
+  if os.path.isdir(path):
+    groups = load_records(path)
+    label = os.path.basename(os.path.normpath(path))
+    with open(os.path.join(path, 'config.json')) as f:
+      name = json.load(f).get('name', label)
+    return name, label, groups
+  with open(path) as f:
+    data = json.load(f)
+  return data['experiment'], os.path.splitext(os.path.basename(path))[0], {
+      '_results': data['results']}
+
+
+def _markdown(experiment, results):
+  lines = [f'# {experiment}', '']
+  by_target = collections.defaultdict(list)
+  for r in results:
+    by_target[r['target']].append(r)
+  pct = ' | '.join(f'{p}%' for p in (20, 40, 60, 80, 100))
+  for target, rows in by_target.items():
+    lines += [f'## {target}', '',
+              f'| method | reward: {pct} | success: {pct} | final success '
+              'IQM [95% CI] | runs | env steps |',
+              '|---|' + '---:|' * 10 + '---|---:|---:|']
+    for r in rows:
+      reward = ' | '.join(f'{v:.2f}' for v in r['phases']['reward'])
+      success = ' | '.join(f'{v:.2f}' for v in r['phases']['success'])
+      f = r['final_success']
+      lines.append(f'| {r["method"]} | {reward} | {success} | {f["iqm"]:.2f} '
+                   f'[{f["ci95"][0]:.2f}, {f["ci95"][1]:.2f}] | '
+                   f'{r["num_seeds"]} | {r["env_steps"]:,} |')
+    for r in rows:
+      if r.get('selection'):
+        lines += ['', f'Source selection of {r["method"]} (share per '
+                  'phase):', '', '| source | ' + pct + ' |',
+                  '|---|' + '---:|' * 5]
+        for src, shares in r['selection'].items():
+          lines.append(f'| {src} | ' + ' | '.join(f'{v:.2f}' for v in shares)
+                       + ' |')
+    lines.append('')
+  lines += ['Phases split each run\'s learning episodes into five equal parts;'
+            ' a phase\'s value is the mean over its episodes and the runs. '
+            'The final success is each run\'s mean success in the last phase;'
+            ' IQM and its 95% stratified-bootstrap interval over runs follow '
+            'rliable (2000 resamples).', '']
+  return '\n'.join(lines)
+
+
+def _smooth(x, window):
+  if window <= 1:
+    return x
+  kernel = np.ones(window) / window
+  padded = np.pad(x, ((0, 0), (window - 1, 0)), mode='edge')
+  return np.apply_along_axis(lambda r: np.convolve(r, kernel, 'valid'), 1,
+                             padded)
+
+
+def plot_curves(curves, path):
+  """curves: {target: {method: (returns [R, E], success [R, E])}}."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  targets = sorted(curves)
+  fig, axes = plt.subplots(len(targets), 2, figsize=(10, 3.2 * len(targets)),
+                           squeeze=False)
+  for row, target in enumerate(targets):
+    for method, (returns, success) in sorted(curves[target].items()):
+      for col, data in enumerate((returns, success)):
+        window = max(1, data.shape[1] // 50)
+        smooth = _smooth(np.asarray(data, dtype=float), window)
+        mean = smooth.mean(0)
+        half = 1.96 * smooth.std(0) / np.sqrt(max(1, smooth.shape[0]))
+        x = np.arange(1, smooth.shape[1] + 1)
+        ax = axes[row, col]
+        ax.plot(x, mean, label=method)
+        ax.fill_between(x, mean - half, mean + half, alpha=0.2)
+    axes[row, 0].set_ylabel(f'{target}\naveraged reward')
+    axes[row, 1].set_ylabel('averaged success rate')
+    for ax in axes[row]:
+      ax.set_xlabel('learning episode')
+    axes[row, 1].legend(fontsize=8)
+  fig.tight_layout()
+  with atomic.atomic_open(path, 'wb') as f:
+    fig.savefig(f, format='png', dpi=90)
+  plt.close(fig)
+
+
+def plot_selection(selection, path):
+  """selection: {(target, method): (sources, shares [E, S])}."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use('Agg')
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  keys = sorted(selection)
+  fig, axes = plt.subplots(len(keys), 1, figsize=(8, 2.6 * len(keys)),
+                           squeeze=False)
+  for ax, key in zip(axes[:, 0], keys, strict=True):
+    sources, shares = selection[key]
+    x = np.arange(1, shares.shape[0] + 1)
+    ax.stackplot(x, shares.T, labels=sources)
+    ax.set_title(f'{key[0]}: {key[1]}', fontsize=9)
+    ax.set_xlabel('learning episode')
+    ax.set_ylabel('selection share')
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=7, loc='upper right')
+  fig.tight_layout()
+  with atomic.atomic_open(path, 'wb') as f:
+    fig.savefig(f, format='png', dpi=90)
+  plt.close(fig)
+
+
+def _per_episode_selection(g):
+  """Shares [E, S] of selected sources per learning episode, over runs."""
+  sources, episodes = g['sources'], g['episodes']
+  counts = np.zeros((episodes, len(sources)))
+  for record in g['records']:
+    selected = record['updates'].get('selected') or []
+    done = record['updates']['episodes_done'][:len(selected)]
+    for sel, ep in zip(selected, done, strict=True):
+      for s, e in zip(sel, ep, strict=True):
+        if s >= 0:
+          counts[min(e, episodes - 1), s] += 1
+  # Carry the last selection forward over episodes without an update.
+  for e in range(1, episodes):
+    if not counts[e].any():
+      counts[e] = counts[e - 1]
+  return sources, counts / np.maximum(counts.sum(1, keepdims=True), 1)
+
+
+def write_report(inputs, out_dir):
+  """Writes report.md, report.json, curves.png (and selection.png)."""
+  experiments, results, curves, selection = [], [], {}, {}
+  for path in inputs:
+    name, label, groups = _load_input(path)
+    experiments.append(name)
+    tag = label if len(inputs) > 1 else None
+    if '_results' in groups:
+      results.extend(dict(r, method=f'{r["method"]} [{label}]')
+                     for r in groups['_results'])
+      continue
+    results.extend(build_results(groups, tag))
+    for (target, method), g in groups.items():
+      shown = method if tag is None else f'{method} [{tag}]'
+      curves.setdefault(target, {})[shown] = (g['returns'], g['success'])
+      if selection_shares(g['records'], g['sources'], g['episodes']):
+        selection[(target, shown)] = _per_episode_selection(g)
+  experiment = ' vs '.join(dict.fromkeys(experiments))
+  os.makedirs(out_dir, exist_ok=True)
+  with atomic.atomic_open(os.path.join(out_dir, 'report.json'), 'w') as f:
+    json.dump({'experiment': experiment, 'results': results}, f, indent=1)
+  md_path = os.path.join(out_dir, 'report.md')
+  text = _markdown(experiment, results)
+  if curves:
+    plot_curves(curves, os.path.join(out_dir, 'curves.png'))
+    text += '\n![learning curves](curves.png)\n'
+  if selection:
+    plot_selection(selection, os.path.join(out_dir, 'selection.png'))
+    text += '\n![source selection](selection.png)\n'
+  with atomic.atomic_open(md_path, 'w') as f:
+    f.write(text)
+  return md_path
+
+
+def export_sources(workdir, experiment, out_dir):
+  """Saves each target's best PPO run as a source model into `out_dir`."""
+  import agents  # pylint: disable=import-outside-toplevel
+  from agents import checkpoint  # pylint: disable=import-outside-toplevel
+  from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
+  os.makedirs(out_dir, exist_ok=True)
+  index_path = os.path.join(out_dir, 'sources.json')
+  index = {}
+  if os.path.exists(index_path):
+    with open(index_path) as f:
+      index = {r['task']: r for r in json.load(f)['sources']}
+  for target in experiment.targets:
+    best = None
+    for path in sorted(glob.glob(os.path.join(
+        workdir, 'checkpoints', target.replace('/', '_') + '__ppo__*.pt'))):
+      payload = checkpoint.load(path)
+      info = agents.TaskInfo(target, tuple(payload['state_names']),
+                             tuple(payload['action_names']))
+      agent = agents.make('ppo', info, payload['seeds'], payload['config'])
+      agent.restore(path)
+      success, returns = evaluate(agent, target)
+      k = int(np.argmax(success + 1e-6 * returns))
+      if best is None or (success[k], returns[k]) > best[:2]:
+        best = (success[k], returns[k], agent, k)
+    if best is None:
+      raise ValueError(f'No PPO checkpoint of {target} in {workdir}.')
+    success, returns, agent, k = best
+    file_name = target.replace('/', '_') + '.pt'
+    agent.save(os.path.join(out_dir, file_name), seed_indices=[k])
+    index[target] = {'task': target, 'file': file_name,
+                     'seed': agent.seeds[k], 'eval_success': float(success),
+                     'eval_return': float(returns),
+                     'episodes': experiment.config.episodes}
+    print(f'source {target}: seed {agent.seeds[k]}, deterministic success '
+          f'{success:.2f} -> {os.path.join(out_dir, file_name)}')
+  with atomic.atomic_open(index_path, 'w') as f:
+    json.dump({'command': 'python -m launch.run --config=configs/sources.py',
+               'sources': [index[t] for t in sorted(index)]}, f, indent=1)
+
+
+_OUT = flags.DEFINE_string('out', None, 'Output directory (default: the '
+                           'first input that is a workdir).')
+
+
+def main(argv):
+  inputs = argv[1:]
+  if not inputs:
+    raise SystemExit('error: give at least one workdir or report.json.')
+  for path in inputs:
+    if not (os.path.isdir(path) or os.path.isfile(path)):
+      raise SystemExit(f'error: {path} is neither a workdir nor a file.')
+  out = _OUT.value or next((p for p in inputs if os.path.isdir(p)), None)
+  if out is None:
+    raise SystemExit('error: give --out when no input is a workdir.')
+  try:
+    print(write_report(inputs, out))
+  except (ValueError, KeyError, OSError, json.JSONDecodeError) as err:
+    raise SystemExit(f'error: cannot report on {inputs}: {err}') from None
+
+
+if __name__ == '__main__':
+  app.run(main)

@@ -1,0 +1,48 @@
+"""Interquartile mean and stratified-bootstrap confidence intervals.
+
+The definitions of rliable (Agarwal et al., "Deep RL at the Edge of the
+Statistical Precipice", NeurIPS 2021): the IQM is the mean of the middle 50%
+of the runs' scores (`scipy.stats.trim_mean(x, 0.25)`), and its 95% interval
+is the percentile interval of the IQM over bootstrap resamples that draw
+runs with replacement within each task (stratified by task). Written here
+with numpy/scipy because rliable 1.2.0 fails to import against pandas 3.
+"""
+
+import numpy as np
+from scipy import stats
+
+
+def iqm(scores) -> float:
+  """Interquartile mean of all scores ([runs] or [runs, tasks])."""
+  return float(stats.trim_mean(np.asarray(scores, dtype=np.float64).ravel(),
+                               0.25))
+
+
+def stratified_bootstrap_ci(scores, statistic=iqm, reps=2000, confidence=0.95,
+                            seed=0):
+  """Percentile bootstrap interval of `statistic` over runs, per task.
+
+  Args:
+    scores: [runs] or [runs, tasks]; runs are resampled with replacement
+      independently in every task column.
+    statistic: maps a [runs, tasks] array to a float.
+    reps: bootstrap resamples.
+    confidence: the interval's coverage.
+    seed: the resampling RNG's seed (the interval is deterministic).
+
+  Returns:
+    (lo, hi).
+  """
+  scores = np.asarray(scores, dtype=np.float64)
+  if scores.ndim == 1:
+    scores = scores[:, None]
+  runs, tasks = scores.shape
+  if runs < 1:
+    raise ValueError('Need at least one run.')
+  rng = np.random.default_rng(seed)
+  idx = rng.integers(0, runs, size=(reps, runs, tasks))
+  resampled = np.take_along_axis(scores[None], idx, axis=1)
+  values = np.array([statistic(r) for r in resampled])
+  alpha = (1 - confidence) / 2
+  lo, hi = np.quantile(values, [alpha, 1 - alpha])
+  return float(lo), float(hi)

@@ -1,0 +1,153 @@
+"""The launcher: a tiny sweep end to end, resume, refusals and bad input."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from configs import reacher3
+from launch import experiment
+from launch import sweep
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _tiny(**overrides):
+  config = reacher3.get_config()
+  config.num_seeds = 2
+  config.episodes = 10
+  config.num_workers = 1
+  config.ppo.rollout_length = 32
+  config.ppo.num_envs = 2
+  config.ppo.update_epochs = 2
+  for key, value in overrides.items():
+    config[key] = value
+  return config
+
+
+def _cli(*args, cwd=ROOT):
+  return subprocess.run([sys.executable, '-m', 'launch.run', *args],
+                        capture_output=True, text=True, cwd=cwd, check=False,
+                        env=dict(os.environ, MUJOCO_GL='egl'))
+
+
+def _report(workdir):
+  with open(os.path.join(workdir, 'report.json')) as f:
+    return json.load(f)
+
+
+def test_cli_smoke_run_writes_the_report(tmp_path):
+  workdir = str(tmp_path / 'wd')
+  proc = _cli('--config=configs/reacher3.py', '--config.num_seeds=2',
+              '--config.episodes=5', '--config.targets=reacher2/g',
+              '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
+              f'--workdir={workdir}')
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  assert 'not available yet (issue #6)' in proc.stdout
+  report = _report(workdir)
+  assert report['experiment'] == 'reacher3'
+  (result,) = report['results']
+  assert result['target'] == 'reacher2/g' and result['method'] == 'ppo'
+  assert result['num_seeds'] == 2 and result['episodes'] == 5
+  assert len(result['phases']['reward']) == 5
+  assert len(result['phases']['success']) == 5
+  lo, hi = result['final_success']['ci95']
+  assert lo <= result['final_success']['iqm'] <= hi
+  assert result['env_steps'] > 0 and result['selection'] is None
+  for name in ('report.md', 'curves.png', 'config.json'):
+    assert os.path.getsize(os.path.join(workdir, name)) > 0
+  # Two workers, one (target, method) pair: the runs are split in two jobs.
+  assert sorted(os.listdir(os.path.join(workdir, 'runs'))) == [
+      'reacher2_g__ppo__s0-0.json', 'reacher2_g__ppo__s1-1.json']
+  with open(os.path.join(workdir, 'metrics', 'reacher2_g__ppo__s0-0.jsonl')
+            ) as f:
+    lines = [json.loads(line) for line in f]
+  assert lines and 'losses/policy' in lines[0]
+
+
+def test_resume_redoes_only_unfinished_runs(tmp_path):
+  full = str(tmp_path / 'full')
+  sweep.run(_tiny(), full)
+  partial = str(tmp_path / 'partial')
+  sweep.run(_tiny(), partial)
+  # Simulate a crash that lost one job: its record never got written.
+  runs = sorted(os.listdir(os.path.join(partial, 'runs')))
+  os.remove(os.path.join(partial, 'runs', runs[0]))
+  before = os.path.getmtime(os.path.join(partial, 'runs', runs[1]))
+  assert len(sweep.pending_jobs(experiment.build(_tiny()), partial)) == 1
+  sweep.run(_tiny(), partial)
+  assert os.path.getmtime(os.path.join(partial, 'runs', runs[1])) == before
+  assert _report(partial) == _report(full)
+  # Splitting the runs differently (an execution setting) changes nothing.
+  split = str(tmp_path / 'split')
+  sweep.run(_tiny(seeds_per_job=1), split)
+  assert len(os.listdir(os.path.join(split, 'runs'))) == 4
+  # Equal within float32 rounding of batched vs single matmuls.
+  for a, b in zip(_report(split)['results'], _report(full)['results'],
+                  strict=True):
+    np.testing.assert_allclose(a['phases']['reward'], b['phases']['reward'],
+                               rtol=1e-4)
+    assert a['phases']['success'] == b['phases']['success']
+
+
+def test_different_config_is_refused(tmp_path):
+  workdir = str(tmp_path / 'wd')
+  sweep.run(_tiny(), workdir)
+  with open(os.path.join(workdir, 'config.json')) as f:
+    stored = f.read()
+  with pytest.raises(ValueError, match='different config.*episodes'):
+    sweep.run(_tiny(episodes=11), workdir)
+  with open(os.path.join(workdir, 'config.json')) as f:
+    assert f.read() == stored
+
+
+@pytest.mark.parametrize('override,message', [
+    (['--config.methods=ppo,nope'], "Unknown method 'nope'"),
+    (['--config.targets=reacher3/h'], "Unknown task 'h'"),
+    (['--config.targets=reacher0/g'], "Domain 'reacher0' has 0 links"),
+    (['--config.sources=nope4/G1'], "Unknown domain 'nope4'"),
+    (['--config.num_seeds=0'], 'num_seeds must be an integer >= 1'),
+    (['--config.episodes=0'], 'episodes must be an integer >= 1'),
+    (['--config.methods=apgt_a0.5,ptf'], 'None of the methods is available'),
+])
+def test_bad_input_is_one_line(tmp_path, override, message):
+  workdir = tmp_path / 'wd'
+  proc = _cli('--config=configs/reacher3.py', *override, f'--workdir={workdir}')
+  assert proc.returncode != 0
+  assert 'Traceback' not in proc.stderr
+  assert message in proc.stderr
+  assert proc.stderr.strip().count('\n') == 0, proc.stderr
+  assert not workdir.exists()  # Nothing half-written.
+
+
+@pytest.mark.parametrize('args,message', [
+    (['--config=configs/nope.py'], 'nope.py'),
+    (['--config=configs/reacher3.py', '--config.nope=1'],
+     "unknown config key 'nope'"),
+    (['--config=configs/reacher3.py', '--config.num_seeds=x'], 'num_seeds'),
+])
+def test_bad_config_file_or_key(args, message):
+  proc = _cli(*args)
+  assert proc.returncode != 0
+  assert 'Traceback' not in proc.stderr
+  assert message in proc.stderr
+  assert proc.stderr.strip().count('\n') == 0, proc.stderr
+
+
+def test_unwritable_workdir(tmp_path):
+  blocker = tmp_path / 'file'
+  blocker.write_text('x')
+  with pytest.raises(ValueError, match='not writable'):
+    sweep.run(_tiny(), str(blocker / 'wd'))
+
+
+def test_ray_launcher_matches_local(tmp_path):
+  pytest.importorskip('ray')
+  local = str(tmp_path / 'local')
+  sweep.run(_tiny(num_workers=2), local)
+  on_ray = str(tmp_path / 'ray')
+  sweep.run(_tiny(num_workers=2), on_ray, launcher='ray')
+  assert _report(on_ray) == _report(local)
