@@ -53,7 +53,7 @@ def main(argv):
     raise SystemExit(f'error: unexpected arguments {argv[1:]}')
   try:
     config = _CONFIG.value
-    config.name  # pylint: disable=pointless-statement
+    _ = config.name  # Loading is lazy: this raises if the file failed.
   except OSError as err:  # A config file that is missing or fails to load.
     raise SystemExit(f'error: cannot load --config: {_one_line(err)}'
                      ) from None
