@@ -5,8 +5,9 @@ import agents
 agent = agents.make('ppo', task_info, seeds=range(20))
 ```
 
-The paper's adaptive transfer agent (`apgt_*`, issue #6) and PTF (`ptf`,
-issue #7) register here once they land.
+Registered: `ppo`, and `apgt`, the paper's adaptive policy-gradient transfer
+agent (its config names `apgt_a0.5` etc. set alpha). PTF (`ptf`, issue #7)
+registers here once it lands.
 """
 
 from agents import core
@@ -17,6 +18,8 @@ from agents.core import make
 from agents.core import register
 from agents.core import registered_names
 from agents.core import resolve
+from agents.apgt import APGT
+from agents.apgt import APGTOptions
 from agents.ppo import PPO
 from agents.ppo import PPOConfig
 
@@ -26,7 +29,14 @@ def _ppo_factory(task, seeds, config=None, **kwargs):
   return PPO(task, seeds, config, **kwargs)
 
 
-register('ppo', _ppo_factory)
+def _apgt_factory(task, seeds, config=None, sources=(), options=None,
+                  alpha=None):
+  """Registry entry: `sources` are (source_id, checkpoint path) pairs."""
+  return APGT(task, seeds, config, sources, options, alpha)
 
-__all__ = ['Agent', 'PPO', 'PPOConfig', 'TaskInfo', 'Transition', 'core',
+
+register('ppo', _ppo_factory)
+register('apgt', _apgt_factory)
+
+__all__ = ['APGT', 'APGTOptions', 'Agent', 'PPO', 'PPOConfig', 'TaskInfo', 'Transition', 'core',
            'make', 'register', 'registered_names', 'resolve']

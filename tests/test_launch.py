@@ -46,7 +46,7 @@ def test_cli_smoke_run_writes_the_report(tmp_path):
               '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
               f'--workdir={workdir}')
   assert proc.returncode == 0, proc.stderr[-2000:]
-  assert 'not available yet (issue #6)' in proc.stdout
+  assert 'ptf is not available yet (issue #7)' in proc.stdout
   report = _report(workdir)
   assert report['experiment'] == 'reacher3'
   (result,) = report['results']
@@ -111,7 +111,7 @@ def test_different_config_is_refused(tmp_path):
     (['--config.sources=nope4/G1'], "Unknown domain 'nope4'"),
     (['--config.num_seeds=0'], 'num_seeds must be an integer >= 1'),
     (['--config.episodes=0'], 'episodes must be an integer >= 1'),
-    (['--config.methods=apgt_a0.5,ptf'], 'None of the methods is available'),
+    (['--config.methods=ptf'], 'None of the methods is available'),
 ])
 def test_bad_input_is_one_line(tmp_path, override, message):
   workdir = tmp_path / 'wd'

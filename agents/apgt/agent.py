@@ -1,0 +1,151 @@
+"""The paper's adaptive policy-gradient transfer agent (Sec. III, Alg. 1-3).
+
+PPO (the same base as every method), with one step changed: before each
+update (Alg. 1, lines 9-10)
+1. the rollout's states enter a FIFO archive of the latest K target states
+   (Alg. 2, line 2);
+2. every source critic and the target critic evaluate the archive; the
+   source whose min-max normalised V-sequence is nearest to the target's
+   (eq. 10) is selected, per run (Alg. 2);
+3. the selected source's critic gives the transferred advantage A_S
+   (eq. 12) on reconstructed states with the target's reward, blended with
+   the target's own A_T (eq. 11) as alpha A_S + (1 - alpha) A_T (eq. 13),
+   the weight of the clipped policy gradient (eq. 14). The critic learns as
+   PPO's (eq. 15).
+
+With GAE (the default, `advantage='gae'`) eq. (13) blends the TD errors and
+GAE runs over the blend, so alpha = 0 is exactly PPO; `advantage=
+'one_step'` uses eq. (13) on the one-step advantages, the paper's literal
+form.
+"""
+
+import dataclasses
+from typing import Mapping
+
+import numpy as np
+
+from agents.apgt import selection
+from agents.apgt import transfer
+from agents.ppo import PPO
+from agents.sources import SourceModel
+
+
+@dataclasses.dataclass(frozen=True)
+class APGTOptions:
+  """The transfer agent's own settings.
+
+  Attributes:
+    alpha: transfer weight of eq. (13), in [0, 1].
+    archive_size: K, the latest target states kept per run (Alg. 2).
+    advantage: 'gae' or 'one_step' (see the module docstring).
+  """
+
+  alpha: float = 0.5
+  archive_size: int = 1024
+  advantage: str = 'gae'
+
+  def __post_init__(self):
+    if not 0.0 <= self.alpha <= 1.0:
+      raise ValueError(f'alpha must be in [0, 1], got {self.alpha}.')
+    if not isinstance(self.archive_size, int) or self.archive_size < 1:
+      raise ValueError(f'archive_size must be an integer >= 1, got '
+                       f'{self.archive_size!r}.')
+    if self.advantage not in ('gae', 'one_step'):
+      raise ValueError(f"advantage must be 'gae' or 'one_step', got "
+                       f'{self.advantage!r}.')
+
+
+class APGT(PPO):
+  """Adaptive policy-gradient transfer from heterogeneous sources."""
+
+  def __init__(self, task, seeds, config=None, sources=(), options=None,
+               alpha=None):
+    """Builds PPO and loads the sources.
+
+    Args:
+      task: the target task (`agents.TaskInfo`).
+      seeds: one seed per run.
+      config: PPO's config.
+      sources: `(source_id, checkpoint_path)` pairs.
+      options: `APGTOptions` or a mapping of its fields.
+      alpha: overrides `options.alpha` (the method name's alpha).
+
+    Raises:
+      ValueError: for no sources, a bad option, or a source with a state
+        dim the target lacks.
+    """
+    super().__init__(task, seeds, config)
+    values = dict(options or {}) if isinstance(options, Mapping) else (
+        dataclasses.asdict(options) if options else {})
+    if alpha is not None:
+      values['alpha'] = alpha
+    known = {f.name for f in dataclasses.fields(APGTOptions)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+      raise ValueError(f'Unknown APGT options {unknown}; valid: '
+                       f'{sorted(known)}.')
+    self.options = APGTOptions(**values)
+    if not sources:
+      raise ValueError('APGT needs at least one source (source_id, path).')
+    self.sources = [SourceModel(sid, path, task.state_names,
+                                task.action_names) for sid, path in sources]
+    self.archive = selection.Archive(self.num_seeds, task.obs_dim,
+                                     self.options.archive_size)
+    self._selection = None
+
+  @property
+  def source_ids(self):
+    return [s.source_id for s in self.sources]
+
+  def select_sources(self):
+    """Alg. 2 on the archive: (selected [R], distances [N, R])."""
+    archive = self.archive.states                                # [R, K, D]
+    target_values = self.value(archive)                          # [R, K]
+    source_values = np.stack([s.value(archive) for s in self.sources])
+    return selection.select_source(source_values, target_values)
+
+  def _source_values(self, selected):
+    """V_S(s) and V_S(s') of the rollout under each run's selected source.
+
+    Each run evaluates only the source it selected: the transfer is O(1) in
+    the number of sources (Sec. III-C).
+    """
+    buf = self._buf
+    values = np.zeros_like(buf['values'])
+    next_values = np.zeros_like(buf['values'])
+    for n, source in enumerate(self.sources):
+      runs = np.flatnonzero(selected == n)
+      if not len(runs):
+        continue
+      values[:, runs] = source.value(buf['raw_obs'][:, runs])
+      nxt = np.empty_like(values[:, runs])
+      nxt[:-1] = values[1:, runs]
+      nxt[-1] = source.value(self._last_next_obs[runs])
+      truncated = buf['truncated'][:, runs]
+      if truncated.any():
+        final = np.nan_to_num(buf['raw_final_obs'][:, runs])
+        nxt = np.where(truncated, source.value(final), nxt)
+      next_values[:, runs] = nxt
+    return values, next_values
+
+  def advantages(self):
+    cfg, buf = self.config, self._buf
+    # Alg. 2, line 2: the rollout's states, [T, R, B, D] -> [R, T * B, D].
+    states = np.moveaxis(buf['raw_obs'], 0, 1)
+    self.archive.add(states.reshape(self.num_seeds, -1, self.task.obs_dim))
+    selected, distances = self.select_sources()
+    self._selection = (selected, distances)
+    source_values, source_next = self._source_values(selected)
+    return transfer.transfer_advantages(
+        buf['rewards'], buf['values'], self.next_values(), source_values,
+        source_next, buf['terminated'], buf['truncated'], self.options.alpha,
+        cfg.gamma, cfg.gae_lambda, self.options.advantage)
+
+  def update(self):
+    metrics = super().update()
+    if metrics is not None:
+      selected, distances = self._selection
+      metrics['selection/source'] = selected.astype(np.float64)
+      for sid, d in zip(self.source_ids, distances, strict=True):
+        metrics[f'selection/distance/{sid}'] = d
+    return metrics

@@ -1,0 +1,54 @@
+"""Source task selection (Sec. III-B, Algorithm 2, eq. 10) and the archive."""
+
+import numpy as np
+
+
+def minmax_normalize(seq, axis=-1):
+  """Scales a V-sequence to [0, 1] (eq. 10's Norm).
+
+  A constant sequence has no shape to compare and maps to zeros instead of
+  dividing by zero.
+  """
+  seq = np.asarray(seq, dtype=np.float64)
+  lo = seq.min(axis=axis, keepdims=True)
+  span = seq.max(axis=axis, keepdims=True) - lo
+  return np.where(span > 0, (seq - lo) / np.where(span > 0, span, 1.0), 0.0)
+
+
+def sequence_distance(source_values, target_values, axis=-1):
+  """D_S = || Norm(seq_V^S) - Norm(seq_V^T) || (eq. 10), Euclidean."""
+  return np.linalg.norm(minmax_normalize(source_values, axis)
+                        - minmax_normalize(target_values, axis), axis=axis)
+
+
+def select_source(source_values, target_values):
+  """Algorithm 2, lines 3-8: the source with the smallest distance.
+
+  Args:
+    source_values: [N, R, K] V-sequences of N sources over R runs' archives.
+    target_values: [R, K] the target critic's V-sequences.
+
+  Returns:
+    (selected [R] ints, distances [N, R]).
+  """
+  distances = sequence_distance(source_values, target_values[None])
+  return distances.argmin(axis=0), distances
+
+
+class Archive:
+  """The latest K target states of every run, first in, first out (Alg. 2).
+
+  Attributes:
+    states: [R, n, D] with n <= K, oldest first.
+  """
+
+  def __init__(self, num_seeds, dim, capacity):
+    if capacity < 1:
+      raise ValueError(f'Archive size K must be >= 1, got {capacity}.')
+    self.capacity = capacity
+    self.states = np.zeros((num_seeds, 0, dim))
+
+  def add(self, states):
+    """Appends states [R, n, D]; the earliest are dropped beyond K."""
+    self.states = np.concatenate([self.states, states], axis=1)[
+        :, -self.capacity:]
