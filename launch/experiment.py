@@ -9,6 +9,7 @@ import dataclasses
 import os
 from typing import List, Tuple
 
+import baselines
 import hetero_suite
 from launch import methods as methods_lib
 
@@ -73,8 +74,7 @@ class Experiment:
             for i in range(0, len(seeds), per_job)]
 
   def source_path(self, source_id: str) -> str:
-    return os.path.join(self.config.sources_dir,
-                        source_id.replace('/', '_') + '.pt')
+    return baselines.source_path(source_id, self.config.sources_dir)
 
 
 def build(config) -> Experiment:

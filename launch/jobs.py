@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 import agents
+import baselines
 import hetero_suite
 from agents import loop
 from launch import methods as methods_lib
@@ -30,9 +31,8 @@ def make_agent(job, config, info):
   method = methods_lib.parse(job.method)
   kwargs = dict(method.kwargs)
   if method.uses_sources:
-    kwargs['sources'] = [
-        (s, os.path.join(config['sources_dir'], s.replace('/', '_') + '.pt'))
-        for s in source_list(config)]
+    kwargs['sources'] = [(s, baselines.source_path(s, config['sources_dir']))
+                         for s in source_list(config)]
     kwargs['options'] = dict(config.get(method.agent, {}))
   return agents.make(method.agent, info, job.seeds, dict(config['ppo']),
                      **kwargs)

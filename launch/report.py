@@ -307,10 +307,6 @@ def export_sources(workdir, experiment, out_dir):
                'sources': [index[t] for t in sorted(index)]}, f, indent=1)
 
 
-_OUT = flags.DEFINE_string('out', None, 'Output directory (default: the '
-                           'first input that is a workdir).')
-
-
 def main(argv):
   inputs = argv[1:]
   if not inputs:
@@ -318,7 +314,7 @@ def main(argv):
   for path in inputs:
     if not (os.path.isdir(path) or os.path.isfile(path)):
       raise SystemExit(f'error: {path} is neither a workdir nor a file.')
-  out = _OUT.value or next((p for p in inputs if os.path.isdir(p)), None)
+  out = flags.FLAGS.out or next((p for p in inputs if os.path.isdir(p)), None)
   if out is None:
     raise SystemExit('error: give --out when no input is a workdir.')
   try:
@@ -328,4 +324,6 @@ def main(argv):
 
 
 if __name__ == '__main__':
+  flags.DEFINE_string('out', None, 'Output directory (default: the first '
+                      'input that is a workdir).')
   app.run(main)

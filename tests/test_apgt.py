@@ -9,10 +9,10 @@ import hetero_suite
 from agents import loop
 from agents.apgt import selection
 from agents.apgt import transfer
-from baselines import train_sources
+import baselines
 
-SOURCES = [(t, train_sources.source_path(t))
-           for t in train_sources.SOURCE_TASKS]
+SOURCES = [(t, baselines.source_path(t))
+           for t in baselines.SOURCE_TASKS]
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
          'num_minibatches': 2}
 

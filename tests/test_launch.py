@@ -20,6 +20,7 @@ def _tiny(**overrides):
   config.num_seeds = 2
   config.episodes = 10
   config.num_workers = 1
+  config.methods = 'ppo'
   config.ppo.rollout_length = 32
   config.ppo.num_envs = 2
   config.ppo.update_epochs = 2
@@ -42,27 +43,33 @@ def _report(workdir):
 def test_cli_smoke_run_writes_the_report(tmp_path):
   workdir = str(tmp_path / 'wd')
   proc = _cli('--config=configs/reacher3.py', '--config.num_seeds=2',
-              '--config.episodes=5', '--config.targets=reacher2/g',
+              '--config.episodes=5', '--config.targets=reacher3/g',
+              '--config.methods=ppo,apgt_a0.5,ptf',
               '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
               f'--workdir={workdir}')
   assert proc.returncode == 0, proc.stderr[-2000:]
   assert 'ptf is not available yet (issue #7)' in proc.stdout
   report = _report(workdir)
   assert report['experiment'] == 'reacher3'
-  (result,) = report['results']
-  assert result['target'] == 'reacher2/g' and result['method'] == 'ppo'
+  apgt, result = report['results']
+  assert result['target'] == 'reacher3/g' and result['method'] == 'ppo'
+  assert apgt['method'] == 'apgt_a0.5'
+  shares = np.array(list(apgt['selection'].values()))   # [sources, phases]
+  assert sorted(apgt['selection']) == [f'reacher2/G{k}' for k in range(1, 5)]
+  assert set(np.round(shares.sum(0), 6)) <= {0.0, 1.0}
+  assert shares.sum() > 0
   assert result['num_seeds'] == 2 and result['episodes'] == 5
   assert len(result['phases']['reward']) == 5
   assert len(result['phases']['success']) == 5
   lo, hi = result['final_success']['ci95']
   assert lo <= result['final_success']['iqm'] <= hi
   assert result['env_steps'] > 0 and result['selection'] is None
-  for name in ('report.md', 'curves.png', 'config.json'):
+  for name in ('report.md', 'curves.png', 'selection.png', 'config.json'):
     assert os.path.getsize(os.path.join(workdir, name)) > 0
-  # Two workers, one (target, method) pair: the runs are split in two jobs.
+  # Two (target, method) pairs for two workers: one job each.
   assert sorted(os.listdir(os.path.join(workdir, 'runs'))) == [
-      'reacher2_g__ppo__s0-0.json', 'reacher2_g__ppo__s1-1.json']
-  with open(os.path.join(workdir, 'metrics', 'reacher2_g__ppo__s0-0.jsonl')
+      'reacher3_g__apgt_a0.5__s0-1.json', 'reacher3_g__ppo__s0-1.json']
+  with open(os.path.join(workdir, 'metrics', 'reacher3_g__ppo__s0-1.jsonl')
             ) as f:
     lines = [json.loads(line) for line in f]
   assert lines and 'losses/policy' in lines[0]

@@ -11,7 +11,7 @@ import hetero_suite
 from agents import checkpoint
 from agents import loop
 from agents.evaluate import evaluate
-from baselines import train_sources
+import baselines
 
 
 def test_ppo_learns_reacher3_g():
@@ -29,9 +29,9 @@ def test_ppo_learns_reacher3_g():
   assert log.returns[:, -100:].mean() > log.returns[:, :100].mean() + 20
 
 
-@pytest.mark.parametrize('task_id', train_sources.SOURCE_TASKS)
+@pytest.mark.parametrize('task_id', baselines.SOURCE_TASKS)
 def test_shipped_source_models(task_id):
-  path = train_sources.source_path(task_id)
+  path = baselines.source_path(task_id)
   payload = checkpoint.load(path)
   domain, task = task_id.split('/')
   env = hetero_suite.load(domain, task)
@@ -43,7 +43,7 @@ def test_shipped_source_models(task_id):
   agent.restore(path)
   success, _ = evaluate(agent, task_id, episodes=20, seed=77)
   assert success[0] >= 0.95
-  with open(os.path.join(train_sources.SOURCES_DIR, 'sources.json')) as f:
+  with open(os.path.join(baselines.SOURCES_DIR, 'sources.json')) as f:
     record = {r['task']: r for r in json.load(f)['sources']}[task_id]
   assert record['eval_success'] >= 0.95
   assert np.isfinite(record['eval_return'])
