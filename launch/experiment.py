@@ -13,9 +13,12 @@ import baselines
 import hetero_suite
 from launch import methods as methods_lib
 
-# Config keys that do not change any result: a workdir may be resumed with
-# other values for them.
-EXECUTION_KEYS = ('num_workers', 'seeds_per_job')
+# Config keys that change no run's numbers: how runs are executed, and which
+# runs exist (a run is keyed by target, method and seed). A workdir may be
+# resumed, or extended with more targets, methods or seeds, under other
+# values of these; every other key must match.
+EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
+                  'num_seeds', 'seed_offset')
 
 
 def _split(text):

@@ -1,8 +1,9 @@
 """Resumable sweeps of seeds and methods, on this machine or on Ray.
 
 Workdir layout:
-    config.json               the experiment's config (a different one is
-                              refused)
+    config.json               the experiment's config (one that would change
+                              a run's numbers is refused; more targets,
+                              methods or seeds extend the sweep)
     runs/<job>.json           one completed job: every run's learning
                               episodes (written atomically on completion)
     checkpoints/<job>.pt      the job's final models

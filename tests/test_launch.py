@@ -109,6 +109,21 @@ def test_different_config_is_refused(tmp_path):
     sweep.run(_tiny(episodes=11), workdir)
   with open(os.path.join(workdir, 'config.json')) as f:
     assert f.read() == stored
+  with pytest.raises(ValueError, match='different config.*ppo'):
+    bigger = _tiny()
+    bigger.ppo.learning_rate = 3e-4
+    sweep.run(bigger, workdir)
+
+
+def test_more_methods_or_seeds_extend_a_sweep(tmp_path):
+  workdir = str(tmp_path / 'wd')
+  sweep.run(_tiny(targets='reacher3/g'), workdir)
+  first = sorted(os.listdir(os.path.join(workdir, 'runs')))
+  sweep.run(_tiny(targets='reacher3/g', num_seeds=3), workdir)
+  runs = sorted(os.listdir(os.path.join(workdir, 'runs')))
+  assert set(first) < set(runs) and 'reacher3_g__ppo__s2-2.json' in runs
+  (result,) = _report(workdir)['results']
+  assert result['num_seeds'] == 3
 
 
 @pytest.mark.parametrize('override,message', [
