@@ -29,7 +29,7 @@ setuptools.setup(
     ],
     extras_require={
         'test': ['pytest', 'ruff', 'shimmy==2.0.1', 'gymnasium==1.4.0'],
-        'ray': ['ray'],
+        'ray': ['ray==2.60.0'],
         'gym': ['shimmy==2.0.1', 'gymnasium==1.4.0'],
     },
 )
