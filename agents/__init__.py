@@ -5,9 +5,9 @@ import agents
 agent = agents.make('ppo', task_info, seeds=range(20))
 ```
 
-Registered: `ppo`, and `apgt`, the paper's adaptive policy-gradient transfer
-agent (its config names `apgt_a0.5` etc. set alpha). PTF (`ptf`, issue #7)
-registers here once it lands.
+Registered: `ppo`; `apgt`, the paper's adaptive policy-gradient transfer
+agent (its config names `apgt_a0.5` etc. set alpha); `ptf`, the PTF
+baseline.
 """
 
 from agents import core
@@ -22,6 +22,8 @@ from agents.apgt import APGT
 from agents.apgt import APGTOptions
 from agents.ppo import PPO
 from agents.ppo import PPOConfig
+from agents.ptf import PTF
+from agents.ptf import PTFOptions
 
 
 def _ppo_factory(task, seeds, config=None, **kwargs):
@@ -35,8 +37,14 @@ def _apgt_factory(task, seeds, config=None, sources=(), options=None,
   return APGT(task, seeds, config, sources, options, alpha)
 
 
+def _ptf_factory(task, seeds, config=None, sources=(), options=None):
+  """Registry entry: `sources` are (source_id, checkpoint path) pairs."""
+  return PTF(task, seeds, config, sources, options)
+
+
 register('ppo', _ppo_factory)
 register('apgt', _apgt_factory)
+register('ptf', _ptf_factory)
 
-__all__ = ['APGT', 'APGTOptions', 'Agent', 'PPO', 'PPOConfig', 'TaskInfo', 'Transition', 'core',
+__all__ = ['APGT', 'APGTOptions', 'Agent', 'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'TaskInfo', 'Transition', 'core',
            'make', 'register', 'registered_names', 'resolve']

@@ -5,8 +5,10 @@ Override any field on the command line:
 """
 
 import ml_collections
+from ml_collections import config_dict
 
 from agents.ppo.config import PPOConfig
+from agents.ptf.agent import PTFOptions
 
 # The paper's six methods (Sec. IV-A): PPO, the proposed agent at four
 # transfer weights alpha (eq. 13), and PTF.
@@ -36,9 +38,14 @@ def get_config():
   # empty: no export (used by configs/sources.py).
   config.export_sources_to = ''
   config.ppo = ml_collections.ConfigDict(PPOConfig().to_dict())  # Table II.
-  # The proposed agent (issue #6), once it lands.
+  # The proposed agent (Sec. III).
   config.apgt = ml_collections.ConfigDict({
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).
       'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
   })
+  # PTF (Yang et al. 2020), defaults from the authors' code; see
+  # agents/ptf/agent.py:PTFOptions for where each comes from.
+  ptf = {k: v for k, v in PTFOptions().__dict__.items() if k != 'xi'}
+  config.ptf = ml_collections.ConfigDict(ptf)
+  config.ptf.xi = config_dict.placeholder(float)  # None: adaptive margin.
   return config

@@ -62,7 +62,6 @@ class Experiment:
   targets: Tuple[str, ...]
   sources: Tuple[str, ...]
   methods: Tuple[methods_lib.Method, ...]
-  unavailable: Tuple[methods_lib.Method, ...]
 
   @property
   def seeds(self) -> Tuple[int, ...]:
@@ -103,19 +102,12 @@ def build(config) -> Experiment:
   sources = tuple(_split(c.sources))
   for task_id in sources:
     parse_task(task_id)
-  parsed = [methods_lib.parse(m) for m in _split(c.methods)]
-  if not parsed:
+  methods = tuple(methods_lib.parse(m) for m in _split(c.methods))
+  if not methods:
     raise ValueError(f'methods is empty; valid: '
                      f'{", ".join(methods_lib.PAPER_METHODS)}.')
-  available = tuple(m for m in parsed if m.available)
-  unavailable = tuple(m for m in parsed if not m.available)
-  if not available:
-    raise ValueError(
-        'None of the methods is available yet: ' + ', '.join(
-            f'{m.name} (issue #{m.pending_issue})' for m in unavailable)
-        + '; available: ppo.')
-  experiment = Experiment(c, targets, sources, available, unavailable)
-  if any(m.uses_sources for m in available):
+  experiment = Experiment(c, targets, sources, methods)
+  if any(m.uses_sources for m in methods):
     if not sources:
       raise ValueError('Transfer methods need sources; sources is empty.')
     for source_id in sources:

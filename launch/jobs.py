@@ -69,21 +69,29 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   info = agents.TaskInfo(job.target, venv.state_spec.names,
                          venv.action_spec.names)
   agent = make_agent(job, config, info)
-  updates = {'episodes_done': [], 'selected': []}
+  # Per update: each run's episodes so far and, for transfer agents, how
+  # often it chose each source since the last update (one-hot for APGT's
+  # one selection per update, option-choice counts for PTF).
+  updates = {'episodes_done': [], 'selection': []}
   metrics_file = None
   if metrics_path:
     metrics_file = open(metrics_path, 'w')  # pylint: disable=consider-using-with
 
   def on_update(metrics, episodes_done):
     updates['episodes_done'].append(episodes_done.tolist())
-    if 'selection/source' in metrics:
-      updates['selected'].append(
-          np.asarray(metrics['selection/source']).astype(int).tolist())
+    if 'selection/counts' in metrics:
+      updates['selection'].append(
+          np.asarray(metrics['selection/counts']).astype(int).tolist())
+    elif 'selection/source' in metrics:
+      selected = np.asarray(metrics['selection/source']).astype(int)
+      counts = np.zeros((len(selected), len(source_list(config))), int)
+      counts[np.arange(len(selected)), selected] = 1
+      updates['selection'].append(counts.tolist())
     if metrics_file is not None:
       line = {'update': len(updates['episodes_done']),
               'episodes_done': episodes_done.tolist()}
       line.update({k: np.round(np.asarray(v, dtype=float), 5).tolist()
-                   for k, v in metrics.items()})
+                   for k, v in metrics.items() if k != 'selection/counts'})
       metrics_file.write(json.dumps(line) + '\n')
       metrics_file.flush()
 

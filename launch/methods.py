@@ -14,8 +14,6 @@ import agents
 
 PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                  'ptf')
-# The issue that brings each paper method that is not implemented yet.
-_PENDING_ISSUE = {'apgt': 6, 'ptf': 7}
 _APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
 
 
@@ -34,16 +32,6 @@ class Method:
   agent: str
   kwargs: Dict[str, Any]
   uses_sources: bool
-
-  @property
-  def available(self) -> bool:
-    if ':' in self.agent:
-      return True
-    return self.agent in agents.registered_names()
-
-  @property
-  def pending_issue(self):
-    return _PENDING_ISSUE.get(self.agent)
 
 
 def parse(name: str) -> Method:

@@ -13,8 +13,8 @@ workdir):
 - `report.json`: the same, machine-readable (see `build_results`);
 - `curves.png`: averaged reward and success against learning episode, one
   line per method, with a 95% band over runs (the paper's Figs. 8-22);
-- `selection.png`: for transfer methods, the share of updates that selected
-  each source per episode (the paper's Figs. 13, 15, ..., 23).
+- `selection.png`: for transfer methods, the share of updates (APGT) or
+  option choices (PTF) that picked each source per episode (the paper's Figs. 13, 15, ..., 23).
 """
 
 import collections
@@ -59,20 +59,27 @@ def phase_means(x):
   return [float(np.mean(p)) for p in np.array_split(x, NUM_PHASES, axis=1)]
 
 
-def selection_shares(records, sources, episodes):
-  """{source: [share in each phase]} of the updates' selected sources.
+def _selection_counts(records, num_sources, episodes, bins):
+  """Counts [bins, S] of source choices, binned by the episode of each update.
 
-  Returns None when no update selected a source (not a transfer method).
+  `bins` = NUM_PHASES bins the phases; `bins` = episodes bins per episode.
   """
-  counts = np.zeros((NUM_PHASES, len(sources)))
+  counts = np.zeros((bins, num_sources))
   for record in records:
-    selected = record['updates'].get('selected') or []
-    done = record['updates']['episodes_done'][:len(selected)]
-    for sel, ep in zip(selected, done, strict=True):
-      for s, e in zip(sel, ep, strict=True):
-        if s >= 0:
-          phase = min(NUM_PHASES - 1, e * NUM_PHASES // max(episodes, 1))
-          counts[phase, s] += 1
+    selection = record['updates'].get('selection') or []
+    done = record['updates']['episodes_done'][:len(selection)]
+    for sel, ep in zip(selection, done, strict=True):
+      for run_counts, e in zip(sel, ep, strict=True):
+        counts[min(bins - 1, e * bins // max(episodes, 1))] += run_counts
+  return counts
+
+
+def selection_shares(records, sources, episodes):
+  """{source: [share in each phase]} of the runs' source choices.
+
+  Returns None when no update chose a source (not a transfer method).
+  """
+  counts = _selection_counts(records, len(sources), episodes, NUM_PHASES)
   if not counts.any():
     return None
   shares = counts / np.maximum(counts.sum(1, keepdims=True), 1)
@@ -216,21 +223,15 @@ def plot_selection(selection, path):
 
 
 def _per_episode_selection(g):
-  """Shares [E, S] of selected sources per learning episode, over runs."""
-  sources, episodes = g['sources'], g['episodes']
-  counts = np.zeros((episodes, len(sources)))
-  for record in g['records']:
-    selected = record['updates'].get('selected') or []
-    done = record['updates']['episodes_done'][:len(selected)]
-    for sel, ep in zip(selected, done, strict=True):
-      for s, e in zip(sel, ep, strict=True):
-        if s >= 0:
-          counts[min(e, episodes - 1), s] += 1
-  # Carry the last selection forward over episodes without an update.
+  """Shares [E, S] of source choices per learning episode, over runs."""
+  episodes = g['episodes']
+  counts = _selection_counts(g['records'], len(g['sources']), episodes,
+                             episodes)
+  # Carry the last choice forward over episodes without an update.
   for e in range(1, episodes):
     if not counts[e].any():
       counts[e] = counts[e - 1]
-  return sources, counts / np.maximum(counts.sum(1, keepdims=True), 1)
+  return g['sources'], counts / np.maximum(counts.sum(1, keepdims=True), 1)
 
 
 def write_report(inputs, out_dir):

@@ -232,9 +232,6 @@ def run(config, workdir=None, launcher='local', ray_address=None):
   workdir = workdir or os.path.join('workdir', config.name)
   plain = _plain(config)
   prepare_workdir(workdir, plain)
-  for method in experiment.unavailable:
-    print(f'note: method {method.name} is not available yet (issue '
-          f'#{method.pending_issue}); skipped.', flush=True)
   jobs = pending_jobs(experiment, workdir)
   done = len(experiment.seeds) * len(experiment.targets) * len(
       experiment.methods) - sum(len(j.seeds) for j in jobs)

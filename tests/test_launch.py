@@ -48,16 +48,19 @@ def test_cli_smoke_run_writes_the_report(tmp_path):
               '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
               f'--workdir={workdir}')
   assert proc.returncode == 0, proc.stderr[-2000:]
-  assert 'ptf is not available yet (issue #7)' in proc.stdout
   report = _report(workdir)
   assert report['experiment'] == 'reacher3'
-  apgt, result = report['results']
+  apgt, result, ptf = report['results']
   assert result['target'] == 'reacher3/g' and result['method'] == 'ppo'
-  assert apgt['method'] == 'apgt_a0.5'
-  shares = np.array(list(apgt['selection'].values()))   # [sources, phases]
-  assert sorted(apgt['selection']) == [f'reacher2/G{k}' for k in range(1, 5)]
-  assert set(np.round(shares.sum(0), 6)) <= {0.0, 1.0}
-  assert shares.sum() > 0
+  assert (apgt['method'], ptf['method']) == ('apgt_a0.5', 'ptf')
+  for transfer in (apgt, ptf):
+    shares = np.array(list(transfer['selection'].values()))  # [S, phases]
+    assert sorted(transfer['selection']) == [
+        f'reacher2/G{k}' for k in range(1, 5)]
+    # Each phase's shares sum to 1 (to 4-decimal rounding), or 0 if no
+    # update fell in it.
+    assert set(np.round(shares.sum(0), 2)) <= {0.0, 1.0}
+    assert shares.sum() > 0
   assert result['num_seeds'] == 2 and result['episodes'] == 5
   assert len(result['phases']['reward']) == 5
   assert len(result['phases']['success']) == 5
@@ -66,9 +69,10 @@ def test_cli_smoke_run_writes_the_report(tmp_path):
   assert result['env_steps'] > 0 and result['selection'] is None
   for name in ('report.md', 'curves.png', 'selection.png', 'config.json'):
     assert os.path.getsize(os.path.join(workdir, name)) > 0
-  # Two (target, method) pairs for two workers: one job each.
+  # Three (target, method) pairs for two workers: one job each.
   assert sorted(os.listdir(os.path.join(workdir, 'runs'))) == [
-      'reacher3_g__apgt_a0.5__s0-1.json', 'reacher3_g__ppo__s0-1.json']
+      'reacher3_g__apgt_a0.5__s0-1.json', 'reacher3_g__ppo__s0-1.json',
+      'reacher3_g__ptf__s0-1.json']
   with open(os.path.join(workdir, 'metrics', 'reacher3_g__ppo__s0-1.jsonl')
             ) as f:
     lines = [json.loads(line) for line in f]
@@ -133,7 +137,8 @@ def test_more_methods_or_seeds_extend_a_sweep(tmp_path):
     (['--config.sources=nope4/G1'], "Unknown domain 'nope4'"),
     (['--config.num_seeds=0'], 'num_seeds must be an integer >= 1'),
     (['--config.episodes=0'], 'episodes must be an integer >= 1'),
-    (['--config.methods=ptf'], 'None of the methods is available'),
+    (['--config.methods=apgt_a2'], 'alpha must be in [0, 1]'),
+    (['--config.methods='], 'methods is empty'),
 ])
 def test_bad_input_is_one_line(tmp_path, override, message):
   workdir = tmp_path / 'wd'

@@ -82,6 +82,9 @@ class PPO(core.Agent):
     self._t = 0
     self._pending = None
     self._last_next_obs = None
+    # Buffer entries a subclass adds to every minibatch (e.g. PTF's source
+    # policy targets), as [T, R, B, ...] arrays in `self._buf`.
+    self.extra_batch_keys = ()
 
   # -- networks --------------------------------------------------------------
 
@@ -178,7 +181,12 @@ class PPO(core.Agent):
         buf['truncated'], cfg.gamma, cfg.gae_lambda)
 
   def extra_actor_loss(self, mb) -> torch.Tensor:
-    """Per-run extra term of the actor loss [R]; PPO has none."""
+    """Per-run extra term of the actor loss [R]; PPO has none.
+
+    `mb` holds the minibatch ([R, M, ...] tensors: `obs`, `actions`,
+    `log_prob`, `advantages`, `returns`, `extra_batch_keys`) and `mean`, the
+    actor's output on it.
+    """
     del mb
     return torch.zeros(self.num_seeds)
 
@@ -197,7 +205,8 @@ class PPO(core.Agent):
 
     batch = {'obs': flat(buf['obs']), 'actions': flat(buf['actions']),
              'log_prob': flat(buf['log_prob']), 'advantages': flat(advantages),
-             'returns': flat(returns), 'raw_obs': flat(buf['raw_obs'])}
+             'returns': flat(returns)}
+    batch.update({k: flat(buf[k]) for k in self.extra_batch_keys})
     frozen_state = self._snapshot_frozen()
     mb_size = n // cfg.num_minibatches
     seeds = torch.arange(self.num_seeds)[:, None]
@@ -222,6 +231,7 @@ class PPO(core.Agent):
         v_loss = learning.value_loss(self.critic(mb['obs']).squeeze(-1),
                                      mb['returns'])
         entropy = learning.gaussian_entropy(self.log_std).squeeze(-1)
+        mb['mean'] = mean
         extra = self.extra_actor_loss(mb)
         per_seed = (pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
                     + extra)
