@@ -11,9 +11,13 @@ from absl import app
 from absl import flags
 from ml_collections import config_flags
 
+# The launcher renders nothing; EGL (headless) spares dm_control's import a
+# failing probe of an X display. Set before dm_control is first imported.
+os.environ.setdefault('MUJOCO_GL', 'egl')
+
 # Imported before absl parses flags, so that the dm_control and MuJoCo
 # import-time INFO lines stay out of the output.
-from launch import sweep
+from launch import sweep  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file(
     'config', None, 'Experiment config file, e.g. configs/insert4.py.',
