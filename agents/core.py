@@ -18,7 +18,7 @@ launcher; register it by name with `register`, or name it by import path
 import abc
 import dataclasses
 import importlib
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, Mapping, Optional
 
 import numpy as np
 
@@ -109,6 +109,31 @@ class Agent(abc.ABC):
   @abc.abstractmethod
   def restore(self, path: str) -> None:
     """Loads a checkpoint written by `save`."""
+
+
+def options_from(cls, options=None, **overrides):
+  """A frozen options dataclass from None, an instance or a mapping.
+
+  Raises:
+    ValueError: for a key that is not a field, naming the valid ones.
+  """
+  if options is None:
+    values = {}
+  elif isinstance(options, cls):
+    values = dataclasses.asdict(options)
+  elif not (isinstance(options, Mapping) or hasattr(options, 'to_dict')):
+    raise ValueError(f'Expected a {cls.__name__} or a mapping, got '
+                     f'{options!r}.')
+  else:
+    values = dict(options.to_dict() if hasattr(options, 'to_dict')
+                  else options)
+  values.update({k: v for k, v in overrides.items() if v is not None})
+  known = {f.name for f in dataclasses.fields(cls)}
+  unknown = sorted(set(values) - known)
+  if unknown:
+    raise ValueError(f'Unknown {cls.__name__} keys {unknown}; valid: '
+                     f'{sorted(known)}.')
+  return cls(**values)
 
 
 # Factory signature: factory(task: TaskInfo, seeds: sequence of int,

@@ -5,7 +5,8 @@ import numpy as np
 import hetero_suite
 
 
-def evaluate(agent, task_id, episodes=100, envs_per_seed=10, seed=10_000):
+def evaluate(agent, task_id, episodes=100, envs_per_seed=10, seed=10_000,
+             time_limit=None):
   """Success rate and mean return of every run's deterministic policy.
 
   Args:
@@ -13,15 +14,19 @@ def evaluate(agent, task_id, episodes=100, envs_per_seed=10, seed=10_000):
     task_id: `domain/task`.
     episodes: evaluation episodes per run (a multiple of `envs_per_seed`).
     envs_per_seed: sub-envs per run.
-    seed: base seed of the evaluation envs (distinct from training seeds).
+    seed: offset of the evaluation envs' seeds: run k is evaluated on envs
+      seeded from `seed + agent.seeds[k]`, whichever batch it is in.
+    time_limit: episode length in seconds (default: the task's).
 
   Returns:
     (success [R], mean_return [R]).
   """
   domain, task = task_id.split('/')
   runs = agent.num_seeds
+  task_kwargs = {} if time_limit is None else {'time_limit': time_limit}
   venv = hetero_suite.VectorEnv.for_seeds(
-      domain, task, [seed + r for r in range(runs)], envs_per_seed)
+      domain, task, [seed + s for s in agent.seeds], envs_per_seed,
+      task_kwargs=task_kwargs)
   per_env = -(-episodes // envs_per_seed)
   counts = np.zeros((runs, envs_per_seed), dtype=np.int64)
   success = np.zeros((runs, envs_per_seed))

@@ -27,7 +27,7 @@ class EpisodeLog:
 
 def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           on_update: Optional[Callable[[dict, np.ndarray], None]] = None,
-          on_episodes: Optional[Callable[[np.ndarray, np.ndarray], None]] = None,
+          on_episodes: Optional[Callable[..., None]] = None,
           max_env_steps: Optional[int] = None) -> EpisodeLog:
   """Trains until every run has completed `episodes` learning episodes.
 
@@ -43,7 +43,8 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
       update.
     on_episodes: optional `on_episodes(runs, returns, success)` with arrays
       of the learning episodes that just ended (those within the budget).
-    max_env_steps: optional cap on control steps per run (a safety net).
+    max_env_steps: optional cap on loop iterations, i.e. control steps of
+      every env (a benchmark's budget, or a safety net).
 
   Returns:
     An `EpisodeLog`.

@@ -10,7 +10,7 @@ class RunningNormalizer:
   clip)`, as gymnasium's `NormalizeObservation` with `clip=10`.
 
   Attributes:
-    mean: [R, D]. var: [R, D]. count: [R] (starts at `eps`, as gymnasium's
+    mean: [R, D]. var: [R, D]. count: [R] (starts at 1e-4, as gymnasium's
       RunningMeanStd, so the first update is almost the batch's statistics).
   """
 

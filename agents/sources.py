@@ -13,6 +13,7 @@ import torch
 
 from agents import checkpoint
 from agents import networks
+from agents.normalizer import RunningNormalizer
 from hetero_suite import specs
 
 
@@ -67,13 +68,14 @@ class SourceModel:
     for p in list(self.critic.parameters()) + list(self.actor.parameters()):
       p.requires_grad_(False)
     self._norm = cfg.get('norm_obs', True)
-    self._mean = state['obs_norm']['mean'][0].numpy()
-    self._var = state['obs_norm']['var'][0].numpy()
+    self.obs_norm = RunningNormalizer(1, obs_dim)
+    self.obs_norm.load_state_dict(
+        {k: v[:1].numpy() for k, v in state['obs_norm'].items()})
 
   def _inputs(self, target_obs):
     x = np.asarray(target_obs, dtype=np.float64)[..., self.state_index]
     if self._norm:
-      x = np.clip((x - self._mean) / np.sqrt(self._var + 1e-8), -10.0, 10.0)
+      x = self.obs_norm.normalize(x[None])[0]  # The source's own statistics.
     shape = x.shape
     return torch.as_tensor(x.reshape(1, -1, shape[-1]),
                            dtype=torch.float32), shape[:-1]

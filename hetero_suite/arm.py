@@ -293,7 +293,7 @@ class Physics(mujoco.Physics):
 
     dm_control raises PhysicsError on a divergence, which would crash a long
     run; instead the pre-step state is restored, a warning is logged and the
-    task ends the episode (`ArmTask.get_termination`).
+    task ends the episode as a truncation (`ArmTask.get_termination`).
     """
     state = self.get_state()
     try:
@@ -375,7 +375,9 @@ class ArmTask(base.Task):
 
   def get_termination(self, physics):
     if physics.diverged:
-      return 0.0
+      # The task did not end: a truncation (discount 1). A discount of 0
+      # would reward diverging, since every step's reward is negative.
+      return 1.0
     discount = termination_discount(physics.fingertip_to_goal_distance())
     return None if np.isnan(discount) else float(discount)
 

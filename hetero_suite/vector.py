@@ -188,9 +188,9 @@ class VectorEnv:
 
     Returns:
       obs [num_envs, obs_dim] (first observation of a new episode where one
-      ended), reward [num_envs], terminated [num_envs] bool (goal reached or
-      physics diverged: do not bootstrap), truncated [num_envs] bool (time
-      limit: bootstrap from `info['final_observation']`), and info with
+      ended), reward [num_envs], terminated [num_envs] bool (goal reached:
+      do not bootstrap), truncated [num_envs] bool (time limit, or a physics
+      divergence: bootstrap from `info['final_observation']`), and info with
       `final_observation` [num_envs, obs_dim] (NaN rows where the episode goes
       on), `success` [num_envs], `episode_return` and `episode_length`
       [num_envs] (valid where an episode ended).
@@ -215,8 +215,9 @@ class VectorEnv:
     obs = self._observe()
     self._steps += 1
     self._returns += reward
-    truncated = (self._steps >= self._step_limit) & ~reached & ~diverged
-    terminated = reached | diverged
+    # A divergence ends the episode as a truncation, as in the dm_control env.
+    truncated = ((self._steps >= self._step_limit) | diverged) & ~reached
+    terminated = reached
     done = terminated | truncated
     info = {
         'final_observation': np.full_like(obs, np.nan),
@@ -267,8 +268,9 @@ class VectorEnv:
   def sub_env(self, i):
     """The dm_control environment behind sub-env i (to render or inspect).
 
-    Setting its state directly is allowed (the next `step` reads the state
-    back); stepping or resetting it directly desynchronises the VectorEnv.
+    Setting its joint state directly is allowed (the next `step` reads it
+    back; the goal is read at resets only); stepping or resetting it directly
+    desynchronises the VectorEnv.
     """
     return self._envs[i]
 

@@ -7,7 +7,7 @@ changes a run's numbers.
 
 import dataclasses
 import os
-from typing import List, Tuple
+from typing import Tuple
 
 import baselines
 import hetero_suite
@@ -31,7 +31,6 @@ def parse_task(task_id: str) -> Tuple[str, str]:
     raise ValueError(f'Task id {task_id!r} must be domain/task, e.g. '
                      'insert4/g.')
   domain, task = task_id.split('/')
-  hetero_suite.parse_domain(domain)
   kind = hetero_suite.parse_domain(domain)[0]
   if task not in hetero_suite.DOMAINS[kind].SUITE:
     raise ValueError(f'Unknown task {task!r} in {task_id!r}; valid tasks: '
@@ -67,13 +66,6 @@ class Experiment:
   def seeds(self) -> Tuple[int, ...]:
     c = self.config
     return tuple(range(c.seed_offset, c.seed_offset + c.num_seeds))
-
-  def jobs(self) -> List[Job]:
-    per_job = self.config.seeds_per_job or len(self.seeds)
-    seeds = self.seeds
-    return [Job(t, m.name, seeds[i:i + per_job])
-            for t in self.targets for m in self.methods
-            for i in range(0, len(seeds), per_job)]
 
   def source_path(self, source_id: str) -> str:
     return baselines.source_path(source_id, self.config.sources_dir)

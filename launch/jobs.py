@@ -79,13 +79,16 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
 
   def on_update(metrics, episodes_done):
     updates['episodes_done'].append(episodes_done.tolist())
+    counts = None
     if 'selection/counts' in metrics:
-      updates['selection'].append(
-          np.asarray(metrics['selection/counts']).astype(int).tolist())
+      counts = np.asarray(metrics['selection/counts']).astype(int)
     elif 'selection/source' in metrics:
       selected = np.asarray(metrics['selection/source']).astype(int)
       counts = np.zeros((len(selected), len(source_list(config))), int)
       counts[np.arange(len(selected)), selected] = 1
+    if counts is not None:
+      # A run that has its episodes is frozen: its choices no longer count.
+      counts[episodes_done >= config['episodes']] = 0
       updates['selection'].append(counts.tolist())
     if metrics_file is not None:
       line = {'update': len(updates['episodes_done']),

@@ -47,8 +47,8 @@ def parse(name: str) -> Method:
     if not 0.0 <= alpha <= 1.0:
       raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
     return Method(name, 'apgt', {'alpha': alpha}, True)
-  if name == 'ptf':
-    return Method(name, 'ptf', {}, True)
+  if name in ('ptf', 'apgt'):  # `apgt` alone takes alpha from config.apgt.
+    return Method(name, name, {}, True)
   if name in agents.registered_names() or ':' in name:
     return Method(name, name, {}, False)
   raise ValueError(

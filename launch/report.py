@@ -112,7 +112,10 @@ def build_results(groups, label=None):
 
 
 def _load_input(path):
-  """(label, results, curves) of a workdir or a report.json."""
+  """(experiment name, label, groups) of a workdir or a report.json.
+
+  For a report.json, `groups` is `{'_results': its results}`.
+  """
   if os.path.isdir(path):
     groups = load_records(path)
     label = os.path.basename(os.path.normpath(path))
@@ -288,7 +291,8 @@ def export_sources(workdir, experiment, out_dir):
                              tuple(payload['action_names']))
       agent = agents.make('ppo', info, payload['seeds'], payload['config'])
       agent.restore(path)
-      success, returns = evaluate(agent, target)
+      success, returns = evaluate(agent, target,
+                                  time_limit=experiment.config.time_limit)
       k = int(np.argmax(success + 1e-6 * returns))
       if best is None or (success[k], returns[k]) > best[:2]:
         best = (success[k], returns[k], agent, k)

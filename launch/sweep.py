@@ -154,7 +154,6 @@ def _run_local(experiment, workdir, jobs, plain, progress):
       _write_result(workdir, job, record, checkpoint)
       logging.info('Finished %s in %.0f s.', job.key, record['wall_seconds'])
     return
-  threads = 1
   context = multiprocessing.get_context('spawn')
   with context.Manager() as manager:
     queue = manager.Queue()
@@ -163,7 +162,7 @@ def _run_local(experiment, workdir, jobs, plain, progress):
       futures = {
           pool.submit(jobs_lib.run_job, job, plain,
                       os.path.join(workdir, 'metrics', job.key + '.jsonl'),
-                      queue, threads): job
+                      queue, 1): job  # One torch thread per worker.
           for job in jobs}
       pending = set(futures)
       try:

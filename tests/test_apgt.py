@@ -127,8 +127,8 @@ def test_sources_see_states_in_their_own_layout():
                                 [0, 1, 3, 4, 6, 7, 8, 9, 10])
   np.testing.assert_array_equal(source.action_index, [0, 1])
   obs = np.random.default_rng(0).normal(size=(5, 11))
-  z = (obs[:, source.state_index] - source._mean) / np.sqrt(  # pylint: disable=protected-access
-      source._var + 1e-8)  # pylint: disable=protected-access
+  z = (obs[:, source.state_index] - source.obs_norm.mean[0]) / np.sqrt(
+      source.obs_norm.var[0] + 1e-8)
   with torch.no_grad():
     expected = source.critic(torch.as_tensor(
         np.clip(z, -10, 10)[None], dtype=torch.float32))[0, :, 0]
@@ -144,5 +144,5 @@ def test_source_dim_the_target_lacks_is_a_clear_error(tmp_path):
     _setup('apgt', [0], task='reacher2/g', sources=[('reacher3/g', path)])
   with pytest.raises(ValueError, match='holds 1 runs|at least one source'):
     _setup('apgt', [0], sources=[])
-  with pytest.raises(ValueError, match=r"Unknown APGT options \['K'\]"):
+  with pytest.raises(ValueError, match=r"Unknown APGTOptions keys \['K'\]"):
     _setup('apgt', [0], sources=SOURCES, options={'K': 3})

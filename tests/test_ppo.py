@@ -177,7 +177,7 @@ def test_registry():
 
 
 def test_bad_config_keys():
-  with pytest.raises(ValueError, match=r"\['lr'\].*valid keys"):
+  with pytest.raises(ValueError, match=r"Unknown PPOConfig keys \['lr'\].*valid"):
     agents.PPOConfig.from_any({'lr': 1e-3})
   with pytest.raises(ValueError, match='num_minibatches'):
     agents.PPOConfig(num_envs=3, rollout_length=5, num_minibatches=4)

@@ -100,7 +100,7 @@ def test_ptf_runs_and_logs_option_choices():
 
 
 def test_bad_options():
-  with pytest.raises(ValueError, match=r"Unknown PTF options \['nope'\]"):
+  with pytest.raises(ValueError, match=r"Unknown PTFOptions keys \['nope'\]"):
     _setup('ptf', [0], sources=SOURCES, options={'nope': 1})
   with pytest.raises(ValueError, match='at least one source'):
     _setup('ptf', [0], sources=[])

@@ -245,7 +245,7 @@ def test_divergence_ends_the_episode_with_a_warning(caplog):
   env.physics.data.qacc_warmstart[:] = np.nan
   with caplog.at_level('WARNING'):
     ts = env.step(np.zeros(2))
-  assert ts.last() and ts.discount == 0.0
+  assert ts.last() and ts.discount == 1.0  # A truncation.
   assert any('diverged' in r.getMessage() for r in caplog.records)
   for key in obs0:
     assert np.all(np.isfinite(ts.observation[key]))

@@ -113,8 +113,8 @@ def test_divergence_ends_the_episode(caplog):
   before = venv.reset()
   venv.sub_env(0).physics.data.qvel[:] = 1e200
   with caplog.at_level('WARNING'):
-    obs, _, terminated, _, info = venv.step(np.zeros((2, 2)))
-  assert terminated[0] and not terminated[1]
+    obs, _, terminated, truncated, info = venv.step(np.zeros((2, 2)))
+  assert truncated[0] and not truncated[1] and not terminated.any()
   np.testing.assert_array_equal(info['final_observation'][0], before[0])
   assert np.isfinite(obs).all()
   assert any('diverged' in r.getMessage() for r in caplog.records)

@@ -20,10 +20,10 @@ form.
 """
 
 import dataclasses
-from typing import Mapping
 
 import numpy as np
 
+from agents import core
 from agents.apgt import selection
 from agents.apgt import transfer
 from agents.ppo import PPO
@@ -75,16 +75,7 @@ class APGT(PPO):
         dim the target lacks.
     """
     super().__init__(task, seeds, config)
-    values = dict(options or {}) if isinstance(options, Mapping) else (
-        dataclasses.asdict(options) if options else {})
-    if alpha is not None:
-      values['alpha'] = alpha
-    known = {f.name for f in dataclasses.fields(APGTOptions)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-      raise ValueError(f'Unknown APGT options {unknown}; valid: '
-                       f'{sorted(known)}.')
-    self.options = APGTOptions(**values)
+    self.options = core.options_from(APGTOptions, options, alpha=alpha)
     if not sources:
       raise ValueError('APGT needs at least one source (source_id, path).')
     self.sources = [SourceModel(sid, path, task.state_names,
@@ -107,8 +98,9 @@ class APGT(PPO):
   def _source_values(self, selected):
     """V_S(s) and V_S(s') of the rollout under each run's selected source.
 
-    Each run evaluates only the source it selected: the transfer is O(1) in
-    the number of sources (Sec. III-C).
+    Each run evaluates only the source it selected on the rollout: the
+    transfer is O(1) in the number of sources (Sec. III-C); the selection
+    itself evaluates every source, on the archive only.
     """
     buf = self._buf
     values = np.zeros_like(buf['values'])

@@ -75,22 +75,8 @@ class PPOConfig:
     Raises:
       ValueError: for a key that is not a field, naming the valid ones.
     """
-    if config is None:
-      values = {}
-    elif isinstance(config, cls):
-      values = dataclasses.asdict(config)
-    elif isinstance(config, Mapping) or hasattr(config, 'to_dict'):
-      values = dict(config.to_dict() if hasattr(config, 'to_dict')
-                    else config)
-    else:
-      raise ValueError(f'Expected a PPOConfig or a mapping, got {config!r}.')
-    values.update(overrides)
-    fields = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - fields)
-    if unknown:
-      raise ValueError(f'Unknown PPO config keys {unknown}; valid keys: '
-                       f'{sorted(fields)}.')
-    return cls(**values)
+    from agents import core  # pylint: disable=import-outside-toplevel
+    return core.options_from(cls, config, **overrides)
 
   def to_dict(self) -> Mapping[str, Any]:
     return dataclasses.asdict(self)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import torch
 
-_LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
+LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
 
 
 def gaussian_log_prob(mean, log_std, actions):
@@ -19,12 +19,12 @@ def gaussian_log_prob(mean, log_std, actions):
   product of the per-dim densities.
   """
   z = (actions - mean) / torch.exp(log_std)
-  return (-0.5 * z.pow(2) - log_std - _LOG_SQRT_2PI).sum(-1)
+  return (-0.5 * z.pow(2) - log_std - LOG_SQRT_2PI).sum(-1)
 
 
 def gaussian_entropy(log_std):
   """Entropy of a diagonal Gaussian, summed over the action dims."""
-  return (log_std + 0.5 + _LOG_SQRT_2PI).sum(-1)
+  return (log_std + 0.5 + LOG_SQRT_2PI).sum(-1)
 
 
 def td_errors(rewards, values, next_values, terminated, gamma):

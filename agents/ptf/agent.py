@@ -26,11 +26,12 @@ as PPO's.
 
 import copy
 import dataclasses
-from typing import Mapping, Optional
+from typing import Optional
 
 import numpy as np
 import torch
 
+from agents import core
 from agents import networks
 from agents.ppo import PPO
 from agents.ptf import learning
@@ -106,14 +107,7 @@ class PTF(PPO):
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     super().__init__(task, seeds, config)
-    values = dict(options or {}) if isinstance(options, Mapping) else (
-        dataclasses.asdict(options) if options else {})
-    known = {f.name for f in dataclasses.fields(PTFOptions)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-      raise ValueError(f'Unknown PTF options {unknown}; valid: '
-                       f'{sorted(known)}.')
-    self.options = PTFOptions(**values)
+    self.options = core.options_from(PTFOptions, options)
     if not sources:
       raise ValueError('PTF needs at least one source (source_id, path).')
     self.sources = [SourceModel(sid, path, task.state_names,
@@ -174,6 +168,8 @@ class PTF(PPO):
     q, _ = self._option_outputs(obs)
     greedy = q.argmax(-1)
     for r, rng in enumerate(self._rngs):
+      if not mask[r].any():
+        continue  # A run draws only for its own choices: runs independent.
       u = rng.uniform(size=mask.shape[1])
       random = rng.integers(len(self.sources), size=mask.shape[1])
       choice = np.where(u < self.epsilon[r], greedy[r], random)[mask[r]]
@@ -214,7 +210,7 @@ class PTF(PPO):
                           transition.next_obs)
     self._remember(obs, transition.reward, transition.terminated, next_state,
                    agree)
-    self._update_termination(obs, next_state, options,
+    self._update_termination(next_state, options,
                              np.asarray(transition.terminated))
     self.env_steps += 1
     if self.env_steps * self.config.num_envs > self.options.learning_starts:
@@ -240,11 +236,14 @@ class PTF(PPO):
     self._mem_pos = (self._mem_pos + b) % cap
     self._mem_size = min(cap, self._mem_size + b)
 
-  def _update_termination(self, s, s2, options, terminated):
-    """One step on beta(s', o) stopgrad(Q(s', o) - max Q(s', .) + xi)."""
+  def _update_termination(self, s2, options, terminated):
+    """One step on beta(s', o) stopgrad(Q(s', o) - max Q(s', .) + xi).
+
+    Every run steps every time (a run with no live env gets a zero
+    gradient), so that Adam's shared step count, and a run's updates, do not
+    depend on the other runs in the batch.
+    """
     keep = torch.as_tensor(~terminated, dtype=torch.float32)
-    if not keep.any():
-      return
     q_next, beta_next = self.option_net(torch.as_tensor(s2,
                                                         dtype=torch.float32))
     option = torch.as_tensor(options)

@@ -2,10 +2,10 @@
 IJCAI 2020, "Efficient Deep Reinforcement Learning via Adaptive Policy
 Transfer"; our reading of the authors' `alg/PTF_PPO.py`)."""
 
-import math
-
 import numpy as np
 import torch
+
+from agents.ppo import learning
 
 
 def option_value_target(reward, done, q_target_next, q_online_next,
@@ -31,7 +31,12 @@ def option_value_target(reward, done, q_target_next, q_online_next,
 
 
 def adaptive_xi(q_next):
-  """The authors' adaptive margin: 0.8 (max Q - second-largest Q), [...]."""
+  """The authors' adaptive margin: 0.8 (max Q - second-largest Q), [...].
+
+  With a single option there is no second-best: the margin is 0.
+  """
+  if q_next.shape[-1] < 2:
+    return torch.zeros(q_next.shape[:-1])
   top2 = torch.topk(q_next, 2, dim=-1).values
   return 0.8 * (top2[..., 0] - top2[..., 1])
 
@@ -65,9 +70,6 @@ def agrees(action, mean, std):
   return np.all(np.abs(action - mean) <= std, axis=-1)
 
 
-_HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
-
-
 def gaussian_cross_entropy(p_mean, p_std, q_mean, q_log_std):
   """H(p, q) = -E_p[log q] of diagonal Gaussians, summed over the last axis.
 
@@ -76,4 +78,4 @@ def gaussian_cross_entropy(p_mean, p_std, q_mean, q_log_std):
   """
   q_var = torch.exp(2 * q_log_std)
   return (q_log_std + (p_std ** 2 + (p_mean - q_mean) ** 2) / (2 * q_var)
-          + _HALF_LOG_2PI).sum(-1)
+          + learning.LOG_SQRT_2PI).sum(-1)
