@@ -1,4 +1,5 @@
-"""The absl launcher and reports for hetero-suite experiments.
+"""The absl launcher, resumable sweeps and reports for hetero-suite.
 
-Not implemented yet: issue #5.
+    python -m launch.run --config=configs/insert4.py
+    python -m launch.report workdir/insert4 baselines/scores/insert4.json
 """
