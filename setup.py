@@ -28,7 +28,9 @@ setuptools.setup(
         'tqdm',
     ],
     extras_require={
-        'test': ['pytest', 'ruff', 'shimmy==2.0.1', 'gymnasium==1.4.0'],
+        'test': ['pytest==9.2.0', 'ruff==0.17.7', 'shimmy==2.0.1',
+                 'gymnasium==1.4.0',
+                 'imageio-ffmpeg==0.8.2'],
         'ray': ['ray==2.60.0'],
         'gym': ['shimmy==2.0.1', 'gymnasium==1.4.0'],
     },
