@@ -21,9 +21,7 @@ import time
 from absl import app
 from absl import flags
 
-import agents
-import hetero_suite
-from agents import loop
+from benchmarks import common
 
 _TASK = flags.DEFINE_string('task', 'reacher3/g', 'domain/task.')
 _NUM_SEEDS = flags.DEFINE_integer('num_seeds', 20, 'Batched runs.')
@@ -31,18 +29,10 @@ _UPDATES = flags.DEFINE_integer('updates', 5, 'PPO updates to time.')
 
 
 def ours(task_id, num_seeds, updates):
-  domain, task = task_id.split('/')
-  config = agents.PPOConfig()
-  venv = hetero_suite.VectorEnv.for_seeds(domain, task, range(num_seeds),
-                                          config.num_envs)
-  info = agents.TaskInfo(task_id, venv.state_spec.names,
-                         venv.action_spec.names)
-  agent = agents.make('ppo', info, range(num_seeds), config)
+  venv, agent, config = common.build('ppo', task_id, num_seeds)
   steps = updates * config.rollout_length
   start = time.perf_counter()
-  # More episodes than can end in `steps`: the step cap ends the run.
-  loop.train(agent, venv, num_seeds, episodes=steps * config.num_envs,
-             max_env_steps=steps)
+  common.train_steps(agent, venv, num_seeds, steps, config)
   elapsed = time.perf_counter() - start
   per_run = steps * config.num_envs
   return per_run * num_seeds / elapsed, per_run, config

@@ -14,10 +14,8 @@ import time
 from absl import app
 from absl import flags
 
-import agents
 import baselines
-import hetero_suite
-from agents import loop
+from benchmarks import common
 
 _TASK = flags.DEFINE_string('task', 'reacher3/g', 'domain/task.')
 _NUM_SEEDS = flags.DEFINE_integer('num_seeds', 20, 'Batched runs.')
@@ -25,17 +23,10 @@ _UPDATES = flags.DEFINE_integer('updates', 4, 'PPO updates to time.')
 
 
 def timed(method, task_id, num_seeds, updates, **kwargs):
-  domain, task = task_id.split('/')
-  config = agents.PPOConfig()
-  venv = hetero_suite.VectorEnv.for_seeds(domain, task, range(num_seeds),
-                                          config.num_envs)
-  info = agents.TaskInfo(task_id, venv.state_spec.names,
-                         venv.action_spec.names)
-  agent = agents.make(method, info, range(num_seeds), config, **kwargs)
+  venv, agent, config = common.build(method, task_id, num_seeds, **kwargs)
   steps = updates * config.rollout_length
   start = time.perf_counter()
-  loop.train(agent, venv, num_seeds, episodes=steps * config.num_envs,
-             max_env_steps=steps)
+  common.train_steps(agent, venv, num_seeds, steps, config)
   elapsed = time.perf_counter() - start
   return elapsed / (steps * config.num_envs * num_seeds) * 1000
 
