@@ -8,37 +8,66 @@ agent = agents.make('ppo', task_info, seeds=range(20))
 Registered: `ppo`; `apgt`, the paper's adaptive policy-gradient transfer
 agent (its config names `apgt_a0.5` etc. set alpha); `ptf`, the PTF
 baseline.
+
+Importing `agents` sets torch to one intra-op thread: these small batched
+networks run fastest so (measured in the README, "Threads"). Set the
+environment variable HETERO_SUITE_TORCH_THREADS to another number before
+the import, to 0 to keep torch's default, or call `torch.set_num_threads`
+after it.
 """
 
-from agents import core
-from agents.core import Agent
-from agents.core import TaskInfo
-from agents.core import Transition
-from agents.core import make
-from agents.core import register
-from agents.core import registered_names
-from agents.core import resolve
-from agents.apgt import APGT
-from agents.apgt import APGTOptions
-from agents.ppo import PPO
-from agents.ppo import PPOConfig
-from agents.ptf import PTF
-from agents.ptf import PTFOptions
+import os
+
+import torch
+
+THREADS_ENV = 'HETERO_SUITE_TORCH_THREADS'
 
 
-def _ppo_factory(task, seeds, config=None, **kwargs):
+def _set_default_threads():
+  value = os.environ.get(THREADS_ENV, '1')
+  try:
+    threads = int(value)
+  except ValueError:
+    raise ValueError(f'{THREADS_ENV} must be an integer (0: torch\'s '
+                     f'default), got {value!r}.') from None
+  if threads < 0:
+    raise ValueError(f'{THREADS_ENV} must be >= 0, got {threads}.')
+  if threads:
+    torch.set_num_threads(threads)
+
+
+_set_default_threads()
+
+# pylint: disable=wrong-import-position
+from agents import core  # noqa: E402
+from agents.core import Agent  # noqa: E402
+from agents.core import TaskInfo  # noqa: E402
+from agents.core import Transition  # noqa: E402
+from agents.core import make  # noqa: E402
+from agents.core import register  # noqa: E402
+from agents.core import registered_names  # noqa: E402
+from agents.core import resolve  # noqa: E402
+from agents.apgt import APGT  # noqa: E402
+from agents.apgt import APGTOptions  # noqa: E402
+from agents.ppo import PPO  # noqa: E402
+from agents.ppo import PPOConfig  # noqa: E402
+from agents.ptf import PTF  # noqa: E402
+from agents.ptf import PTFOptions  # noqa: E402
+
+
+def _ppo_factory(task, seeds, config=None):
   """Registry entry: `config` is a PPOConfig or a mapping of its fields."""
-  return PPO(task, seeds, config, **kwargs)
+  return PPO(task, seeds, config)
 
 
 def _apgt_factory(task, seeds, config=None, sources=(), options=None,
                   alpha=None):
-  """Registry entry: `sources` are (source_id, checkpoint path) pairs."""
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
   return APGT(task, seeds, config, sources, options, alpha)
 
 
 def _ptf_factory(task, seeds, config=None, sources=(), options=None):
-  """Registry entry: `sources` are (source_id, checkpoint path) pairs."""
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
   return PTF(task, seeds, config, sources, options)
 
 

@@ -18,6 +18,7 @@ launcher; register it by name with `register`, or name it by import path
 import abc
 import dataclasses
 import importlib
+import inspect
 from typing import Any, Callable, Dict, Mapping, Optional
 
 import numpy as np
@@ -136,9 +137,32 @@ def options_from(cls, options=None, **overrides):
   return cls(**values)
 
 
-# Factory signature: factory(task: TaskInfo, seeds: sequence of int,
-#   config: dict-like or None, **kwargs) -> Agent.
+# The factory contract (what the launcher calls, and `make`):
+#
+#   factory(task: TaskInfo, seeds: sequence of int, config, **kwargs) -> Agent
+#
+# - `config`: PPO's config (a dict of `PPOConfig` fields, `config.ppo` of
+#   the experiment), which every agent gets; an agent not built on PPO may
+#   ignore it.
+# - `sources` (only if the factory takes a parameter of that name, or
+#   **kwargs): one `agents.sources.SourceModel` per entry of the
+#   experiment's `config.sources`, in that order, already fitted to `task`
+#   (state and action correspondence).
+# - `options` (only if the factory takes it): the agent's own config
+#   section as a dict: `config.agent` for an agent named by import path or a
+#   registered plug-in, `config.apgt` / `config.ptf` for the paper's.
+# - the method name's own keyword arguments (e.g. `alpha` of `apgt_a0.5`).
 AgentFactory = Callable[..., Agent]
+
+
+def accepts(factory: AgentFactory, name: str) -> bool:
+  """Whether `factory` takes a keyword argument `name` (or **kwargs)."""
+  try:
+    params = inspect.signature(factory).parameters
+  except (TypeError, ValueError):
+    return False
+  return name in params or any(
+      p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
 _REGISTRY: Dict[str, AgentFactory] = {}
 
 

@@ -8,6 +8,8 @@ source's own observation normaliser, so the source sees states the way it
 was trained.
 """
 
+import hashlib
+
 import numpy as np
 import torch
 
@@ -20,11 +22,28 @@ from hetero_suite import specs
 class SourceModel:
   """A frozen source critic and policy, applied to target states.
 
+  What a transfer agent gets of a source (the launcher hands one per entry
+  of `config.sources` to every agent whose factory takes `sources`):
+
   Attributes:
     source_id: e.g. `reacher2/G1`.
+    path: the checkpoint file.
+    sha256: the checkpoint's SHA-256 (hex), as the launcher records it.
+    state_names: the source's own state dims, e.g. `joint_cos/0`.
+    action_names: the source's own action dims, e.g. `motor/0`.
     state_index: int [D_S]; `target_obs[..., state_index]` is the state in
-      the source's layout.
-    action_index: int [A_S]; target action dims of the source's actions.
+      the source's layout (`state_names` order).
+    action_index: int [A_S]; `target_action[..., action_index]` are the
+      target action dims that mean the source's actions (`action_names`
+      order); the other target dims have no counterpart in the source.
+    config: the source's PPO config (a dict).
+    target_state_names, target_action_names: the target's dims it was built
+      for.
+    critic, actor: the frozen networks, on normalised source states.
+    log_std: the source policy's log std, [1, 1, A_S].
+  Methods:
+    value(target_obs): V_S on target states.
+    policy(target_obs): the source policy's mean and std on target states.
   """
 
   def __init__(self, source_id, path, target_state_names, target_action_names,
@@ -42,6 +61,9 @@ class SourceModel:
                        '(agent.save(path, seed_indices=[k])).')
     self.source_id = source_id
     self.path = path
+    self.sha256 = file_sha256(path)
+    self.target_state_names = tuple(target_state_names)
+    self.target_action_names = tuple(target_action_names)
     self.state_names = tuple(payload['state_names'])
     self.action_names = tuple(payload['action_names'])
     try:
@@ -55,6 +77,7 @@ class SourceModel:
       raise ValueError(f'Source {source_id} ({path}) does not fit the '
                        f'target: {err}') from None
     cfg = payload['config']
+    self.config = dict(cfg)
     state = payload['state']
     generator = [torch.Generator().manual_seed(0)]
     obs_dim, act_dim = len(self.state_names), len(self.action_names)
@@ -92,3 +115,39 @@ class SourceModel:
     with torch.no_grad():
       mean = self.actor(z).double().numpy().reshape(lead + (-1,))
     return mean, np.exp(self.log_std.double().numpy().reshape(-1))
+
+
+def file_sha256(path) -> str:
+  """The SHA-256 of a file, hex."""
+  digest = hashlib.sha256()
+  with open(path, 'rb') as f:
+    for block in iter(lambda: f.read(1 << 20), b''):
+      digest.update(block)
+  return digest.hexdigest()
+
+
+def load_sources(sources, task):
+  """`SourceModel`s for `task` from models or `(source_id, path)` pairs.
+
+  Args:
+    sources: a sequence of `SourceModel` (as the launcher passes them) or of
+      `(source_id, checkpoint_path)` pairs.
+    task: the target's `agents.TaskInfo`.
+
+  Raises:
+    ValueError: for a model built for another target's dims, or a source
+      that does not fit the target.
+  """
+  models = []
+  for source in sources:
+    if isinstance(source, SourceModel):
+      if (source.target_state_names != tuple(task.state_names)
+          or source.target_action_names != tuple(task.action_names)):
+        raise ValueError(f'Source {source.source_id} was built for a target '
+                         f'with other dims than {task.task_id}.')
+      models.append(source)
+    else:
+      source_id, path = source
+      models.append(SourceModel(source_id, path, task.state_names,
+                                task.action_names))
+  return models

@@ -33,9 +33,12 @@ def get_config():
   # process; 0 puts all of them in one job.
   config.seeds_per_job = 0
   config.num_workers = 2  # Local worker processes (this machine: 2 cores).
-  # After training, export each target's best run (by deterministic
-  # success on 100 fresh episodes) as a source model into this directory;
-  # empty: no export (used by configs/sources.py).
+  # After training, export each target's best PPO run (by deterministic
+  # success on 100 fresh episodes) as a source model (configs/sources.py).
+  config.export_sources = False
+  # Where to export them; empty: <workdir>/sources. A model outside the
+  # workdir (such as the shipped baselines/sources) is only replaced with
+  # the launcher's --overwrite flag.
   config.export_sources_to = ''
   config.ppo = ml_collections.ConfigDict(PPOConfig().to_dict())  # Table II.
   # The proposed agent (Sec. III).
@@ -48,4 +51,9 @@ def get_config():
   ptf = {k: v for k, v in PTFOptions().__dict__.items() if k != 'xi'}
   config.ptf = ml_collections.ConfigDict(ptf)
   config.ptf.xi = config_dict.placeholder(float)  # None: adaptive margin.
+  # The section handed as `options` to any other agent (registered, or
+  # named by import path) whose factory takes `options`. Declare its keys in
+  # your own config file (a locked config takes no new keys from the command
+  # line), then override them with --config.agent.KEY=VALUE.
+  config.agent = ml_collections.ConfigDict()
   return config

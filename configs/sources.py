@@ -1,6 +1,12 @@
-"""Trains the reacher2 G1-G4 source models into baselines/sources/.
+"""Trains the reacher2 G1-G4 source models.
 
     python -m launch.run --config=configs/sources.py
+
+exports the best run of each task to workdir/sources/sources/. The shipped
+models in baselines/sources/ are replaced only when asked for explicitly:
+
+    python -m launch.run --config=configs/sources.py \
+        --config.export_sources_to=baselines/sources --overwrite
 """
 
 from configs import base
@@ -14,5 +20,5 @@ def get_config():
   config.methods = 'ppo'
   config.num_seeds = 4  # The best of 4 runs becomes the source model.
   config.episodes = 1500
-  config.export_sources_to = 'baselines/sources'
+  config.export_sources = True
   return config

@@ -13,6 +13,8 @@ A domain name is the domain and its number of links (`reacher1` ...
 `g_prime`, `random`).
 """
 
+import collections.abc
+import inspect
 import re
 
 from hetero_suite import arm
@@ -91,35 +93,89 @@ TASKS_BY_DOMAIN = {d: tuple(t) for d, t in TASKS_BY_DOMAIN.items()}
 del _domain, _task
 
 
-def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None,
-         visualize_reward=False):
+def _keyword_names(function, exclude=()):
+  """Names `function` takes as keyword arguments, less `exclude` and privates."""
+  kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD,
+           inspect.Parameter.KEYWORD_ONLY)
+  return tuple(sorted(
+      name for name, param in inspect.signature(function).parameters.items()
+      if param.kind in kinds and name not in exclude
+      and not name.startswith('_')))
+
+
+def _check_kwargs(what, kwargs, valid, hints):
+  """Raises ValueError for a non-mapping `kwargs` or a key not in `valid`."""
+  if kwargs is None:
+    return {}
+  if not isinstance(kwargs, collections.abc.Mapping):
+    raise ValueError(f'{what} must be a dict, got {kwargs!r}; valid keys: '
+                     f'{", ".join(valid)}.')
+  unknown = [key for key in kwargs if key not in valid]
+  if unknown:
+    hint = ''.join(f' ({hints[key]})' for key in unknown if key in hints)
+    raise ValueError(
+        f'Unknown {what} key{"s" if len(unknown) > 1 else ""} '
+        f'{", ".join(map(repr, unknown))}{hint}; valid keys: '
+        f'{", ".join(valid)}.')
+  return dict(kwargs)
+
+
+def load(domain_name, task_name=None, task_kwargs=None,
+         environment_kwargs=None, visualize_reward=False):
   """Returns an environment from a domain name, task name and settings.
 
   As `dm_control.suite.load`. Any N from 1 to 10 and any goal can be built,
-  listed in `ALL_TASKS` or not.
+  listed in `ALL_TASKS` or not. `load('insert4/g')` is shorthand for
+  `load('insert4', 'g')`.
 
   Args:
-    domain_name: `reacherN` or `insertN`, N in [1, 10].
-    task_name: a goal name: `G1`, `G2`, `G3`, `G4`, `g`, `g_prime`, `random`.
-    task_kwargs: optional dict for the task factory: `time_limit`, `random`
-      (a seed or `numpy.random.RandomState`), `include_velocity`.
-    environment_kwargs: optional dict for `control.Environment`.
+    domain_name: `reacherN` or `insertN`, N in [1, 10]; or `domain/task`,
+      e.g. `insert4/g`, with `task_name` left out.
+    task_name: a goal name: `G1`, `G2`, `G3`, `G4`, `g`, `g_prime`, `random`;
+      None only when `domain_name` is `domain/task`.
+    task_kwargs: optional dict for the task factory: `time_limit` (seconds),
+      `random` (a seed or `numpy.random.RandomState`), `include_velocity`.
+    environment_kwargs: optional dict for the `control.Environment`, e.g.
+      `control_timestep`, `flat_observation`, `legacy_step`.
     visualize_reward: whether rendered frames highlight a reached goal.
 
   Returns:
     A `dm_control.rl.control.Environment`.
 
   Raises:
-    ValueError: for an unknown domain or task, or N out of range.
+    ValueError: for an unknown domain or task, N out of range, a missing task
+      name, or an unknown key in `task_kwargs` or `environment_kwargs`; the
+      message names the offending value and the valid choices.
   """
+  if isinstance(domain_name, str) and '/' in domain_name:
+    if task_name is not None:
+      raise ValueError(
+          f'Domain name {domain_name!r} has a task and task_name '
+          f'{task_name!r} is given too; give one, e.g. load({domain_name!r}) '
+          f'or load({domain_name.split("/", 1)[0]!r}, {task_name!r}).')
+    domain_name, task_name = domain_name.split('/', 1)
   domain, n_links = parse_domain(domain_name)
   suite = DOMAINS[domain].SUITE
+  if task_name is None:
+    raise ValueError(
+        f'No task name for domain {domain_name!r}; give a task name, e.g. '
+        f"load({domain_name!r}, 'g') or load('{domain_name}/g'); valid "
+        f'tasks: {", ".join(suite)}.')
   if task_name not in suite:
     raise ValueError(f'Unknown task {task_name!r} for domain {domain_name!r}; '
                      f'valid tasks: {", ".join(suite)}.')
-  task_kwargs = dict(task_kwargs or {})
-  env = suite[task_name](n_links, environment_kwargs=environment_kwargs,
-                         **task_kwargs)
+  factory = suite[task_name]
+  task_kwargs = _check_kwargs(
+      'task_kwargs', task_kwargs,
+      _keyword_names(factory, exclude=('n_links', 'environment_kwargs')),
+      {'n_links': 'the number of links is in the domain name',
+       'environment_kwargs': 'a separate argument of load'})
+  environment_kwargs = _check_kwargs(
+      'environment_kwargs', environment_kwargs,
+      _keyword_names(arm.Environment.__init__,
+                     exclude=('self', 'physics', 'task', 'time_limit')),
+      {'time_limit': 'time_limit goes in task_kwargs'})
+  env = factory(n_links, environment_kwargs=environment_kwargs, **task_kwargs)
   env.task.visualize_reward = visualize_reward
   return env
 

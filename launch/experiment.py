@@ -7,10 +7,12 @@ changes a run's numbers.
 
 import dataclasses
 import os
-from typing import Tuple
+from typing import Dict, Tuple
 
+import agents
 import baselines
 import hetero_suite
+from agents import sources as sources_lib
 from launch import methods as methods_lib
 
 # Config keys that change no run's numbers: how runs are executed, and which
@@ -18,7 +20,8 @@ from launch import methods as methods_lib
 # resumed, or extended with more targets, methods or seeds, under other
 # values of these; every other key must match.
 EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
-                  'num_seeds', 'seed_offset')
+                  'num_seeds', 'seed_offset', 'export_sources',
+                  'export_sources_to', 'command')
 
 
 def _split(text):
@@ -69,6 +72,43 @@ class Experiment:
 
   def source_path(self, source_id: str) -> str:
     return baselines.source_path(source_id, self.config.sources_dir)
+
+  def source_sha256(self) -> Dict[str, str]:
+    """{source id: SHA-256 of its checkpoint}, if any method uses sources."""
+    if not any(m.uses_sources for m in self.methods):
+      return {}
+    return {s: sources_lib.file_sha256(self.source_path(s))
+            for s in self.sources}
+
+
+def task_info(task_id: str) -> agents.TaskInfo:
+  """The names and dims of a task, as its agents are told them."""
+  env = hetero_suite.load(task_id)
+  return agents.TaskInfo(task_id, hetero_suite.state_spec(env).names,
+                         hetero_suite.action_spec(env).names)
+
+
+def check_agents(experiment: Experiment, plain_config) -> None:
+  """Builds every (target, method) agent once, with one run, and drops it.
+
+  This checks every value an agent reads (PPO's, `apgt`'s, `ptf`'s and a
+  plug-in's own `agent` section, and the sources' fit to each target)
+  before a sweep writes anything, so bad input costs one line and leaves
+  nothing behind.
+
+  Raises:
+    ValueError: naming the method, the target and what is wrong.
+  """
+  # Imported here: launch.jobs imports this module's neighbours.
+  from launch import jobs  # pylint: disable=import-outside-toplevel
+  seeds = experiment.seeds[:1]
+  for target in experiment.targets:
+    info = task_info(target)
+    for method in experiment.methods:
+      try:
+        jobs.make_agent(method.name, seeds, plain_config, info)
+      except ValueError as err:
+        raise ValueError(f'{method.name} on {target}: {err}') from None
 
 
 def build(config) -> Experiment:

@@ -19,6 +19,7 @@ import agents
 import baselines
 import hetero_suite
 from agents import loop
+from agents.sources import SourceModel
 from launch import methods as methods_lib
 
 
@@ -26,16 +27,33 @@ def source_list(config):
   return [s.strip() for s in config['sources'].split(',') if s.strip()]
 
 
-def make_agent(job, config, info):
-  """Builds the agent of `job.method` for `info`, one run per seed."""
-  method = methods_lib.parse(job.method)
+def make_agent(method_name, seeds, config, info):
+  """Builds the agent of a method for `info`, one run per seed.
+
+  As the factory contract of `agents/core.py`: PPO's config always; the
+  experiment's source models if the factory takes `sources`; the method's
+  config section as `options` if it takes `options`.
+
+  Raises:
+    ValueError: for a bad option, a source that does not fit the target, or
+      options set for an agent that takes none.
+  """
+  method = methods_lib.parse(method_name)
+  factory = method.factory
   kwargs = dict(method.kwargs)
-  if method.uses_sources:
-    kwargs['sources'] = [(s, baselines.source_path(s, config['sources_dir']))
-                         for s in source_list(config)]
-    kwargs['options'] = dict(config.get(method.agent, {}))
-  return agents.make(method.agent, info, job.seeds, dict(config['ppo']),
-                     **kwargs)
+  if agents.core.accepts(factory, 'sources'):
+    kwargs['sources'] = [
+        SourceModel(s, baselines.source_path(s, config['sources_dir']),
+                    info.state_names, info.action_names)
+        for s in source_list(config)]
+  options = dict(config.get(method.options_key) or {}) if (
+      method.options_key) else {}
+  if agents.core.accepts(factory, 'options'):
+    kwargs['options'] = options
+  elif options:
+    raise ValueError(f'Agent {method.agent!r} takes no options, but '
+                     f'config.{method.options_key} sets {sorted(options)}.')
+  return factory(info, tuple(seeds), dict(config['ppo']), **kwargs)
 
 
 def _checkpoint_bytes(agent):
@@ -68,7 +86,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       task_kwargs={'time_limit': config['time_limit']})
   info = agents.TaskInfo(job.target, venv.state_spec.names,
                          venv.action_spec.names)
-  agent = make_agent(job, config, info)
+  agent = make_agent(job.method, job.seeds, config, info)
   # Per update: each run's episodes so far and, for transfer agents, how
   # often it chose each source since the last update (one-hot for APGT's
   # one selection per update, option-choice counts for PTF).
@@ -120,6 +138,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
       'sources': source_list(config),
+      'source_sha256': config.get('source_sha256', {}),
+      'command': config.get('command'),
       'wall_seconds': round(time.time() - start, 1),
   }
   return record, _checkpoint_bytes(agent)

@@ -3,12 +3,15 @@
 `ppo` is PPO; `apgt_a<alpha>` is the paper's adaptive policy-gradient
 transfer agent with transfer weight alpha (eq. 13), e.g. `apgt_a0.5`; `ptf`
 is PTF; any registered agent name or import path (`pkg.module:Agent`) works
-too.
+too. What an agent is handed follows its factory's signature (the contract
+in `agents/core.py`): `sources` if it takes them, and its config section as
+`options` (`config.apgt`, `config.ptf`, or `config.agent` for any other
+agent).
 """
 
 import dataclasses
 import re
-from typing import Any, Dict
+from typing import Any, Dict, Optional
 
 import agents
 
@@ -25,13 +28,24 @@ class Method:
     name: as in the config, e.g. `apgt_a0.5`.
     agent: the registered agent name or import path, e.g. `apgt`.
     kwargs: extra keyword arguments of the agent factory, e.g. alpha.
-    uses_sources: whether the agent transfers from source models.
+    options_key: the config section handed to the agent as `options`
+      (`apgt`, `ptf`, `agent`), or None (PPO has no section of its own).
   """
 
   name: str
   agent: str
   kwargs: Dict[str, Any]
-  uses_sources: bool
+  options_key: Optional[str]
+
+  @property
+  def factory(self):
+    """The agent factory (imports an import path's module)."""
+    return agents.resolve(self.agent)
+
+  @property
+  def uses_sources(self) -> bool:
+    """Whether the factory takes `sources` (the launcher then passes them)."""
+    return agents.core.accepts(self.factory, 'sources')
 
 
 def parse(name: str) -> Method:
@@ -46,11 +60,13 @@ def parse(name: str) -> Method:
     alpha = float(match.group(1))
     if not 0.0 <= alpha <= 1.0:
       raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
-    return Method(name, 'apgt', {'alpha': alpha}, True)
+    return Method(name, 'apgt', {'alpha': alpha}, 'apgt')
   if name in ('ptf', 'apgt'):  # `apgt` alone takes alpha from config.apgt.
-    return Method(name, name, {}, True)
+    return Method(name, name, {}, name)
+  if name == 'ppo':
+    return Method(name, name, {}, None)
   if name in agents.registered_names() or ':' in name:
-    return Method(name, name, {}, False)
+    return Method(name, name, {}, 'agent')
   raise ValueError(
       f'Unknown method {name!r}; valid: {", ".join(PAPER_METHODS)} (or '
       f'apgt_a<alpha> for any alpha in [0, 1]), registered agents '

@@ -1,11 +1,15 @@
 """Reports of finished sweeps: the paper's tables, IQM with CIs, and plots.
 
-    python -m launch.report WORKDIR [WORKDIR_OR_SCORES.json ...] [--out=DIR]
+    python -m launch.report WORKDIR                       # report.md
+    python -m launch.report WORKDIR baselines/scores/insert4.json   # comparison.md
 
 Each input is a sweep's workdir or a `report.json` (such as the reference
-scores in `baselines/scores/`); several are put side by side, each method
-labelled with its input's name. Writes into `--out` (default: the first
-workdir):
+scores in `baselines/scores/`). One input gives its report; several give a
+comparison, each method labelled with its input (`--names`, default the
+input paths), with a verdict of the first input's methods against every
+other input's (`verdicts`). Writes into `--out` (default: the first
+workdir), as `report.*` for one input and `comparison.*` for several (so a
+comparison never overwrites a sweep's own report):
 - `report.md`: per target, the paper's Tables III/IV format (averaged reward
   and success in five phases, 20/40/60/80/100% of training) and the
   final-phase success as an interquartile mean with a 95% stratified
@@ -87,7 +91,7 @@ def selection_shares(records, sources, episodes):
           for i, src in enumerate(sources)}
 
 
-def build_results(groups, label=None):
+def build_results(groups, label=None, time_limit=None):
   """The `results` entries of report.json, one per (target, method)."""
   results = []
   for (target, method), g in sorted(groups.items()):
@@ -97,12 +101,14 @@ def build_results(groups, label=None):
         'method': method if label is None else f'{method} [{label}]',
         'num_seeds': len(g['seeds']),
         'episodes': g['episodes'],
+        'time_limit': time_limit,
         'env_steps': int(g['env_steps']),
         'phases': {'reward': phase_means(g['returns']),
                    'success': phase_means(g['success'])},
         'final_success': {
             'iqm': stats.iqm(final),
             'ci95': list(stats.stratified_bootstrap_ci(final)),
+            'per_run': np.round(final, 6).tolist(),  # Seeds in order.
         },
         'selection': selection_shares(g['records'], g['sources'],
                                       g['episodes']),
@@ -112,20 +118,113 @@ def build_results(groups, label=None):
 
 
 def _load_input(path):
-  """(experiment name, label, groups) of a workdir or a report.json.
+  """(experiment name, results, curves, selection) of one input.
 
-  For a report.json, `groups` is `{'_results': its results}`.
+  Raises:
+    ValueError: one line, for a path that is neither a workdir with
+      finished runs nor a report.json.
   """
   if os.path.isdir(path):
+    config_path = os.path.join(path, 'config.json')
+    if not os.path.isfile(config_path):
+      raise ValueError(f'{path} is not a workdir (no config.json; a '
+                       'workdir is what python -m launch.run writes).')
+    with open(config_path) as f:
+      config = json.load(f)
     groups = load_records(path)
-    label = os.path.basename(os.path.normpath(path))
-    with open(os.path.join(path, 'config.json')) as f:
-      name = json.load(f).get('name', label)
-    return name, label, groups
-  with open(path) as f:
-    data = json.load(f)
-  return data['experiment'], os.path.splitext(os.path.basename(path))[0], {
-      '_results': data['results']}
+    if not groups:
+      raise ValueError(f'workdir {path} holds no finished runs yet (no '
+                       'runs/*.json); run or resume its sweep first.')
+    curves, selection = {}, {}
+    for (target, method), g in groups.items():
+      curves.setdefault(target, {})[method] = (g['returns'], g['success'])
+      if selection_shares(g['records'], g['sources'], g['episodes']):
+        selection[(target, method)] = _per_episode_selection(g)
+    results = build_results(groups, time_limit=config.get('time_limit'))
+    return config.get('name', path), results, curves, selection
+  try:
+    with open(path) as f:
+      data = json.load(f)
+    return data['experiment'], list(data['results']), {}, {}
+  except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError):
+    raise ValueError(f'{path} is neither a workdir nor a report.json (a '
+                     'report.json has "experiment" and "results").'
+                     ) from None
+
+
+def _labels(inputs, names):
+  if names:
+    if len(names) != len(inputs):
+      raise ValueError(f'--names gives {len(names)} names for {len(inputs)} '
+                       'inputs.')
+    return list(names)
+  labels = [os.path.normpath(p) for p in inputs]
+  labels = [lbl[:-5] if lbl.endswith('.json') else lbl for lbl in labels]
+  return labels
+
+
+def verdicts(results, own_label, reference_labels):
+  """The first input's methods against every reference method, per target.
+
+  The difference of final-phase success IQMs, own minus reference, with a
+  95% bootstrap interval (`stats.iqm_difference`) and a word
+  (`stats.verdict`).
+
+  Raises:
+    ValueError: where a reference lacks per-run scores, or was run with
+      another episode budget or time limit than the method it is compared
+      with.
+  """
+  rows = []
+  by_target = collections.defaultdict(list)
+  for r in results:
+    by_target[r['target']].append(r)
+  for target, entries in by_target.items():
+    own = [r for r in entries if r['label'] == own_label]
+    refs = [r for r in entries if r['label'] in reference_labels]
+    for mine in own:
+      for ref in refs:
+        for key, what in (('episodes', 'episode budget'),
+                          ('time_limit', 'time limit')):
+          if (mine.get(key) is not None and ref.get(key) is not None
+              and mine[key] != ref[key]):
+            raise ValueError(
+                f'cannot compare {mine["method"]} with {ref["method"]} on '
+                f'{target}: {what} {mine[key]} vs {ref[key]}; compare runs '
+                'made with the same settings.')
+        if 'per_run' not in ref['final_success'] or (
+            'per_run' not in mine['final_success']):
+          raise ValueError(
+              f'{ref["method"]} on {target} has no per-run scores (a report '
+              'of an older version); regenerate it with python -m '
+              'launch.report.')
+        a, b = mine['final_success']['per_run'], ref['final_success'][
+            'per_run']
+        diff, lo, hi = stats.iqm_difference(a, b)
+        rows.append({'target': target, 'method': mine['method'],
+                     'reference': ref['method'], 'difference': diff,
+                     'ci95': [lo, hi],
+                     'verdict': stats.verdict(lo, hi, len(a), len(b))})
+  return rows
+
+
+VERDICT_METHOD = (
+    'Verdict: per target, the difference of final-phase success IQMs (each '
+    'run\'s mean success over the last fifth of its episodes; the first '
+    'input minus the reference), with a 95% percentile bootstrap interval '
+    '(2000 resamples, each drawing both methods\' runs with replacement, '
+    'independently); "better" or "worse" where the interval excludes 0, '
+    'otherwise "no difference at N vs M runs".')
+
+
+def _verdict_markdown(rows):
+  lines = ['## Verdict', '', '| target | method | reference | difference '
+           '[95% CI] | verdict |', '|---|---|---|---:|---|']
+  for v in rows:
+    lines.append(f'| {v["target"]} | {v["method"]} | {v["reference"]} | '
+                 f'{v["difference"]:+.2f} [{v["ci95"][0]:+.2f}, '
+                 f'{v["ci95"][1]:+.2f}] | {v["verdict"]} |')
+  return lines + ['', VERDICT_METHOD, '']
 
 
 def _markdown(experiment, results):
@@ -237,42 +336,70 @@ def _per_episode_selection(g):
   return g['sources'], counts / np.maximum(counts.sum(1, keepdims=True), 1)
 
 
-def write_report(inputs, out_dir):
-  """Writes report.md, report.json, curves.png (and selection.png)."""
+def write_report(inputs, out_dir, names=None):
+  """Writes the report of one input, or the comparison of several.
+
+  One input: report.md, report.json, curves.png (and selection.png). Several:
+  comparison.md, comparison.json, comparison_curves.png (and
+  comparison_selection.png), with the verdicts of the first input's methods
+  against the others'.
+
+  Returns:
+    The path of the markdown file.
+
+  Raises:
+    ValueError: for an input that is neither a workdir with runs nor a
+      report.json, or runs that cannot be compared.
+  """
+  compare = len(inputs) > 1
+  labels = _labels(inputs, names) if compare else [None]
   experiments, results, curves, selection = [], [], {}, {}
-  for path in inputs:
-    name, label, groups = _load_input(path)
+  for path, label in zip(inputs, labels, strict=True):
+    name, entries, input_curves, input_selection = _load_input(path)
     experiments.append(name)
-    tag = label if len(inputs) > 1 else None
-    if '_results' in groups:
-      results.extend(dict(r, method=f'{r["method"]} [{label}]')
-                     for r in groups['_results'])
-      continue
-    results.extend(build_results(groups, tag))
-    for (target, method), g in groups.items():
-      shown = method if tag is None else f'{method} [{tag}]'
-      curves.setdefault(target, {})[shown] = (g['returns'], g['success'])
-      if selection_shares(g['records'], g['sources'], g['episodes']):
-        selection[(target, shown)] = _per_episode_selection(g)
+
+    def shown(method, label=label):
+      return method if label is None else f'{method} [{label}]'
+    for r in entries:
+      results.append(dict(r, method=shown(r['method']), label=label))
+    for target, methods in input_curves.items():
+      for method, curve in methods.items():
+        curves.setdefault(target, {})[shown(method)] = curve
+    for (target, method), shares in input_selection.items():
+      selection[(target, shown(method))] = shares
   experiment = ' vs '.join(dict.fromkeys(experiments))
+  stem = 'comparison' if compare else 'report'
+  data = {'experiment': experiment, 'results': results}
+  if compare:
+    data['verdicts'] = verdicts(results, labels[0], set(labels[1:]))
+  else:
+    for r in results:
+      r.pop('label')
   os.makedirs(out_dir, exist_ok=True)
-  with atomic.atomic_open(os.path.join(out_dir, 'report.json'), 'w') as f:
-    json.dump({'experiment': experiment, 'results': results}, f, indent=1)
-  md_path = os.path.join(out_dir, 'report.md')
+  with atomic.atomic_open(os.path.join(out_dir, stem + '.json'), 'w') as f:
+    json.dump(data, f, indent=1)
+  md_path = os.path.join(out_dir, stem + '.md')
   text = _markdown(experiment, results)
+  if compare:
+    text += '\n'.join(_verdict_markdown(data['verdicts']))
+  prefix = 'comparison_' if compare else ''
   if curves:
-    plot_curves(curves, os.path.join(out_dir, 'curves.png'))
-    text += '\n![learning curves](curves.png)\n'
+    plot_curves(curves, os.path.join(out_dir, prefix + 'curves.png'))
+    text += f'\n![learning curves]({prefix}curves.png)\n'
   if selection:
-    plot_selection(selection, os.path.join(out_dir, 'selection.png'))
-    text += '\n![source selection](selection.png)\n'
+    plot_selection(selection, os.path.join(out_dir, prefix + 'selection.png'))
+    text += f'\n![source selection]({prefix}selection.png)\n'
   with atomic.atomic_open(md_path, 'w') as f:
     f.write(text)
   return md_path
 
 
-def export_sources(workdir, experiment, out_dir):
-  """Saves each target's best PPO run as a source model into `out_dir`."""
+def export_sources(workdir, experiment, out_dir, command):
+  """Saves each target's best PPO run as a source model into `out_dir`.
+
+  `command` (the command line that trained them) goes into
+  `out_dir/sources.json` with every model's measured success.
+  """
   import agents  # pylint: disable=import-outside-toplevel
   from agents import checkpoint  # pylint: disable=import-outside-toplevel
   from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
@@ -308,7 +435,7 @@ def export_sources(workdir, experiment, out_dir):
     print(f'source {target}: seed {agent.seeds[k]}, deterministic success '
           f'{success:.2f} -> {os.path.join(out_dir, file_name)}')
   with atomic.atomic_open(index_path, 'w') as f:
-    json.dump({'command': 'python -m launch.run --config=configs/sources.py',
+    json.dump({'command': command,
                'sources': [index[t] for t in sorted(index)]}, f, indent=1)
 
 
@@ -323,12 +450,14 @@ def main(argv):
   if out is None:
     raise SystemExit('error: give --out when no input is a workdir.')
   try:
-    print(write_report(inputs, out))
-  except (ValueError, KeyError, OSError, json.JSONDecodeError) as err:
-    raise SystemExit(f'error: cannot report on {inputs}: {err}') from None
+    print(write_report(inputs, out, flags.FLAGS.names))
+  except (ValueError, KeyError, OSError) as err:
+    raise SystemExit(f'error: {err}') from None
 
 
 if __name__ == '__main__':
   flags.DEFINE_string('out', None, 'Output directory (default: the first '
                       'input that is a workdir).')
+  flags.DEFINE_list('names', None, 'A label per input, in order (default: '
+                    'the input paths).')
   app.run(main)

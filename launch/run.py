@@ -6,6 +6,8 @@ it with `--config.KEY=VALUE`.
 """
 
 import os
+import re
+import sys
 
 from absl import app
 from absl import flags
@@ -28,13 +30,39 @@ _WORKDIR = flags.DEFINE_string(
 _LAUNCHER = flags.DEFINE_enum('launcher', 'local', ['local', 'ray'],
                               'Run jobs on local processes or on Ray.')
 _RAY_ADDRESS = flags.DEFINE_string(
-    'ray_address', None, 'Ray cluster address; default: a local Ray started '
-    'for the run.')
+    'ray_address', None, 'Ray cluster address, e.g. 127.0.0.1:6379; '
+    'default: a local Ray started for the run.')
+_OVERWRITE = flags.DEFINE_bool(
+    'overwrite', False, 'Let an export of source models '
+    '(config.export_sources) replace models outside the workdir, such as '
+    'the shipped baselines/sources.')
 
 
 def _one_line(err):
   lines = [line.strip() for line in str(err).splitlines() if line.strip()]
   return ' '.join(lines).strip('"')
+
+
+def _unknown_key(err, argv):
+  """`unknown config key ppo.lrr; did you mean ppo.lr?` from ml_collections'
+  KeyError, whose text comes repr-escaped, possibly more than once."""
+  text = str(err)
+  for _ in range(4):
+    text = text.replace("\\'", "'").replace('\\n', '\n')
+  names = re.findall(r"'([^'\n]+)'", text)
+  key = names[0] if names else text.strip('\'"')
+  path = key
+  for arg in argv:
+    match = re.match(r'--config\.([\w.]+)=', arg)
+    if match and match.group(1).split('.')[-1] == key:
+      path = match.group(1)
+  message = f'unknown config key {path}'
+  suggestion = re.search(r'Did you mean "([^"]+)"', text)
+  if suggestion:
+    parent = path.rpartition('.')[0]
+    message += f'; did you mean {parent + "." if parent else ""}' \
+               f'{suggestion.group(1)}?'
+  return message + ' (the config file lists the valid keys)'
 
 
 def _parse_flags(argv):
@@ -45,8 +73,7 @@ def _parse_flags(argv):
     raise SystemExit(f'error: {_one_line(err)}') from None
   except (AttributeError, KeyError) as err:
     # ml_collections' error for an unknown key in --config.KEY=VALUE.
-    raise SystemExit(f'error: unknown config key {_one_line(err)} (the '
-                     'config file lists the valid keys)') from None
+    raise SystemExit(f'error: {_unknown_key(err, argv)}') from None
   except (TypeError, ValueError) as err:
     raise SystemExit(f'error: bad config override: {_one_line(err)}'
                      ) from None
@@ -63,12 +90,16 @@ def main(argv):
                      ) from None
   try:
     report = sweep.run(config, _WORKDIR.value, _LAUNCHER.value,
-                       _RAY_ADDRESS.value)
+                       _RAY_ADDRESS.value, overwrite=_OVERWRITE.value,
+                       command=sweep.default_command(sys.argv[1:]))
   except ValueError as err:
     # One line, a non-zero exit, no traceback.
     raise SystemExit(f'error: {err}') from None
   print(f'report: {report}')
   print(f'plots: {os.path.join(os.path.dirname(report), "curves.png")}')
+  if config.export_sources:
+    workdir = _WORKDIR.value or os.path.join('workdir', config.name)
+    print(f'sources: {sweep.export_dir(config, workdir)}')
 
 
 if __name__ == '__main__':

@@ -46,3 +46,39 @@ def stratified_bootstrap_ci(scores, statistic=iqm, reps=2000, confidence=0.95,
   alpha = (1 - confidence) / 2
   lo, hi = np.quantile(values, [alpha, 1 - alpha])
   return float(lo), float(hi)
+
+
+def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
+  """IQM(a) - IQM(b) with a percentile bootstrap interval.
+
+  The runs of two methods are independent samples, so each bootstrap
+  resample draws a's runs and b's runs with replacement, separately.
+
+  Args:
+    scores_a, scores_b: [runs] per-run scores of two methods on one task.
+    reps, confidence, seed: as `stratified_bootstrap_ci`.
+
+  Returns:
+    (difference, lo, hi).
+  """
+  a = np.asarray(scores_a, dtype=np.float64).ravel()
+  b = np.asarray(scores_b, dtype=np.float64).ravel()
+  if not len(a) or not len(b):
+    raise ValueError(f'Need runs of both methods, got {len(a)} and {len(b)}.')
+  rng = np.random.default_rng(seed)
+  ra = a[rng.integers(0, len(a), size=(reps, len(a)))]
+  rb = b[rng.integers(0, len(b), size=(reps, len(b)))]
+  diffs = (stats.trim_mean(ra, 0.25, axis=1)
+           - stats.trim_mean(rb, 0.25, axis=1))
+  alpha = (1 - confidence) / 2
+  lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
+  return iqm(a) - iqm(b), float(lo), float(hi)
+
+
+def verdict(lo, hi, runs_a, runs_b) -> str:
+  """'better' / 'worse' where the interval excludes 0, else no difference."""
+  if lo > 0:
+    return 'better'
+  if hi < 0:
+    return 'worse'
+  return f'no difference at {runs_a} vs {runs_b} runs'

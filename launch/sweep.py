@@ -1,9 +1,11 @@
 """Resumable sweeps of seeds and methods, on this machine or on Ray.
 
 Workdir layout:
-    config.json               the experiment's config (one that would change
-                              a run's numbers is refused; more targets,
+    config.json               the experiment's config, with the SHA-256 of
+                              every source model (one that would change a
+                              run's numbers is refused; more targets,
                               methods or seeds extend the sweep)
+    .lock                     held (flock) by the sweep running on it
     runs/<job>.json           one completed job: every run's learning
                               episodes (written atomically on completion)
     checkpoints/<job>.pt      the job's final models
@@ -17,16 +19,22 @@ seeds, and independent of the runs they are batched with).
 """
 
 import concurrent.futures
+import fcntl
 import glob
 import json
 import math
 import multiprocessing
 import os
+import shlex
+import socket
+import sys
+import threading
 import time
 
 from absl import logging
 import tqdm
 
+import baselines as baselines_lib
 from hetero_suite import atomic
 from launch import experiment as experiment_lib
 from launch import jobs as jobs_lib
@@ -66,11 +74,55 @@ def prepare_workdir(workdir, plain):
     old, new = _result_config(stored), _result_config(plain)
     if old != new:
       keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+      if keys == ['source_sha256']:
+        before, after = old.get(keys[0]) or {}, new.get(keys[0]) or {}
+        changed = sorted(s for s in set(before) | set(after)
+                         if before.get(s) != after.get(s))
+        raise ValueError(
+            f'The source models changed since workdir {workdir!r} was made '
+            f'({", ".join(changed)}: SHA-256 differs); use another --workdir '
+            'or restore the models it was trained with.')
       raise ValueError(
           f'Workdir {workdir!r} holds a different config (differs in: '
           f'{", ".join(keys)}); use another --workdir or the same config.')
   with atomic.atomic_open(path, 'w') as f:
     json.dump(plain, f, indent=1, sort_keys=True)
+
+
+class WorkdirLock:
+  """An exclusive lock on a workdir, held while a sweep runs on it.
+
+  `flock` on `<workdir>/.lock`: the kernel releases it when the holder dies,
+  whatever the signal, so a killed run leaves no stale lock. The file holds
+  the holder's pid, for the message of the next one.
+  """
+
+  def __init__(self, workdir):
+    self.path = os.path.join(workdir, '.lock')
+    self._file = None
+
+  def __enter__(self):
+    # Opened without truncating: the holder's pid stays readable.
+    f = open(self.path, 'a+')  # pylint: disable=consider-using-with
+    try:
+      fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+      f.seek(0)
+      pid = f.read().strip() or '?'
+      f.close()
+      raise ValueError(f'workdir {os.path.dirname(self.path)} is in use by '
+                       f'pid {pid}; wait for it, or use another --workdir.'
+                       ) from None
+    f.seek(0)
+    f.truncate()
+    f.write(str(os.getpid()))
+    f.flush()
+    self._file = f
+    return self
+
+  def __exit__(self, *exc):
+    self._file.close()  # Releases the lock; the file may stay.
+    self._file = None
 
 
 def completed_runs(workdir):
@@ -144,6 +196,34 @@ class _DirectQueue:
     self._progress.add(episodes, successes)
 
 
+_WORKER_QUEUE = None
+
+
+def _watch_parent(parent_pid):
+  """Ends this worker soon after the driver dies, whatever killed it.
+
+  A SIGKILLed (or out-of-memory killed) driver runs no clean-up, and
+  ProcessPoolExecutor's workers would train on, orphaned, for the rest of
+  their job; when the driver dies, the worker's parent changes.
+  """
+  while True:
+    if os.getppid() != parent_pid:
+      os._exit(1)  # pylint: disable=protected-access
+    time.sleep(0.5)
+
+
+def _init_worker(queue, parent_pid):
+  global _WORKER_QUEUE
+  _WORKER_QUEUE = queue
+  threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
+                   name='watch-parent').start()
+
+
+def _worker_run_job(job, plain, metrics_path):
+  # One torch thread per worker: the workers share the cores.
+  return jobs_lib.run_job(job, plain, metrics_path, _WORKER_QUEUE, 1)
+
+
 def _run_local(experiment, workdir, jobs, plain, progress):
   workers = min(experiment.config.num_workers, len(jobs))
   if workers == 1:  # In this process: no start-up cost, easy to debug.
@@ -155,87 +235,225 @@ def _run_local(experiment, workdir, jobs, plain, progress):
       logging.info('Finished %s in %.0f s.', job.key, record['wall_seconds'])
     return
   context = multiprocessing.get_context('spawn')
-  with context.Manager() as manager:
-    queue = manager.Queue()
-    with concurrent.futures.ProcessPoolExecutor(
-        workers, mp_context=context) as pool:
-      futures = {
-          pool.submit(jobs_lib.run_job, job, plain,
-                      os.path.join(workdir, 'metrics', job.key + '.jsonl'),
-                      queue, 1): job  # One torch thread per worker.
-          for job in jobs}
-      pending = set(futures)
-      try:
-        while pending:
-          finished, pending = concurrent.futures.wait(
-              pending, timeout=0.25,
-              return_when=concurrent.futures.FIRST_COMPLETED)
-          while not queue.empty():
-            _, episodes, successes = queue.get()
-            progress.add(episodes, successes)
-          for future in finished:
-            job = futures[future]
-            record, checkpoint = future.result()
-            _write_result(workdir, job, record, checkpoint)
-            logging.info('Finished %s in %.0f s.', job.key,
-                         record['wall_seconds'])
-      except BaseException:
-        for future in pending:
-          future.cancel()
-        raise
+  # A plain queue handed to the workers when they start (no manager process,
+  # which would outlive a killed driver).
+  queue = context.Queue()
+  with concurrent.futures.ProcessPoolExecutor(
+      workers, mp_context=context, initializer=_init_worker,
+      initargs=(queue, os.getpid())) as pool:
+    futures = {
+        pool.submit(_worker_run_job, job, plain,
+                    os.path.join(workdir, 'metrics', job.key + '.jsonl')): job
+        for job in jobs}
+    pending = set(futures)
+    try:
+      while pending:
+        finished, pending = concurrent.futures.wait(
+            pending, timeout=0.25,
+            return_when=concurrent.futures.FIRST_COMPLETED)
+        while not queue.empty():
+          _, episodes, successes = queue.get()
+          progress.add(episodes, successes)
+        for future in finished:
+          job = futures[future]
+          record, checkpoint = future.result()
+          _write_result(workdir, job, record, checkpoint)
+          logging.info('Finished %s in %.0f s.', job.key,
+                       record['wall_seconds'])
+    except BaseException:
+      for future in pending:
+        future.cancel()
+      raise
 
 
-def _run_ray(experiment, workdir, jobs, plain, progress, ray_address):
+def _import_ray():
   try:
     import ray  # pylint: disable=import-outside-toplevel
   except ImportError:
     raise ValueError("--launcher=ray needs Ray: pip install -e '.[ray]'"
                      ) from None
-  started_here = not ray.is_initialized()
-  if started_here:
-    if ray_address:
-      ray.init(address=ray_address, log_to_driver=False)
-    else:
-      ray.init(num_cpus=experiment.config.num_workers,
-               include_dashboard=False, log_to_driver=False)
+  return ray
+
+
+RAY_TOKEN_FILE = os.path.expanduser('~/.ray/auth_token')
+
+
+def _probe(ray_address, timeout=5.0):
+  """Fails fast where nothing listens at a `host:port` address.
+
+  `ray.init` waits on an address where no cluster runs (a stopped one) for
+  minutes; a TCP connect says so at once.
+
+  Raises:
+    ValueError: one line, naming the address and what to check.
+  """
+  host, sep, port = ray_address.rpartition(':')
+  if not sep or '://' in ray_address or not port.isdigit():
+    return  # 'auto', ray:// client addresses: left to Ray.
   try:
-    remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
-    refs = {remote.remote(job, plain, None, None, 1): job for job in jobs}
-    pending = list(refs)
-    while pending:
-      finished, pending = ray.wait(pending, num_returns=1)
-      job = refs[finished[0]]
-      record, checkpoint = ray.get(finished[0])
-      _write_result(workdir, job, record, checkpoint)
-      progress.add(len(job.seeds) * record['episodes'],
-                   int(sum(map(sum, record['success']))))
-      logging.info('Finished %s on Ray in %.0f s.', job.key,
-                   record['wall_seconds'])
-  finally:
-    if started_here:
-      ray.shutdown()
+    socket.create_connection((host, int(port)), timeout=timeout).close()
+  except OSError as err:
+    raise ValueError(
+        f'cannot connect to the Ray cluster at {ray_address} '
+        f'({err.strerror or err}): is it running? Start one with `ray start '
+        f'--head --port={port}`, or leave out --ray_address for a Ray of '
+        'the run\'s own.') from None
 
 
-def run(config, workdir=None, launcher='local', ray_address=None):
+def connect_ray(num_workers, ray_address=None):
+  """Starts a Ray of this run's own, or connects to a cluster.
+
+  Returns:
+    A function that undoes what this call did (shuts Ray down if it
+    started or connected it), to call when the sweep ends.
+
+  Raises:
+    ValueError: Ray missing, or the cluster not reachable (one line: what
+      to check).
+  """
+  ray = _import_ray()
+  if ray.is_initialized():
+    return lambda: None
+  if not ray_address:
+    # address='local' always starts a new local Ray: a bare ray.init() would
+    # attach to whatever cluster `ray start` last recorded on this machine,
+    # even one stopped since.
+    ray.init(address='local', num_cpus=num_workers, include_dashboard=False,
+             log_to_driver=False)
+    return ray.shutdown
+  _probe(ray_address)
+  try:
+    ray.init(address=ray_address, log_to_driver=False)
+  except Exception as err:  # pylint: disable=broad-except
+    # Ray raises ConnectionError, RuntimeError or its own errors here.
+    first = next((line for line in str(err).splitlines() if line.strip()),
+                 type(err).__name__)
+    raise ValueError(
+        f'cannot connect to the Ray cluster at {ray_address} ({first}). '
+        f'Check that `ray status --address={ray_address}` works; a cluster '
+        'with token authentication (Ray >= 2.59 enables it by default) '
+        'needs RAY_AUTH_MODE=token in the launcher\'s environment and its '
+        f'token in {RAY_TOKEN_FILE} or RAY_AUTH_TOKEN.') from None
+  return ray.shutdown
+
+
+def _run_ray(workdir, jobs, plain, progress):
+  ray = _import_ray()
+  remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
+  refs = {remote.remote(job, plain, None, None, 1): job for job in jobs}
+  pending = list(refs)
+  while pending:
+    finished, pending = ray.wait(pending, num_returns=1)
+    job = refs[finished[0]]
+    record, checkpoint = ray.get(finished[0])
+    _write_result(workdir, job, record, checkpoint)
+    progress.add(len(job.seeds) * record['episodes'],
+                 int(sum(map(sum, record['success']))))
+    logging.info('Finished %s on Ray in %.0f s.', job.key,
+                 record['wall_seconds'])
+
+
+def _inside(path, directory):
+  path, directory = os.path.realpath(path), os.path.realpath(directory)
+  return os.path.commonpath([path, directory]) == directory
+
+
+def export_dir(config, workdir):
+  """Where a sweep exports its source models (None: no export)."""
+  if not config.export_sources:
+    return None
+  return config.export_sources_to or os.path.join(workdir, 'sources')
+
+
+def check_export(experiment, workdir, overwrite):
+  """Refuses, before training, an export that would replace a model outside
+  the workdir (e.g. the shipped `baselines/sources/`) unless `overwrite`.
+
+  Raises:
+    ValueError: naming the files and the flag that allows it.
+  """
+  out = export_dir(experiment.config, workdir)
+  if out is None or overwrite or _inside(out, workdir):
+    return
+  existing = [baselines_lib.source_path(t, out) for t in experiment.targets
+              if os.path.exists(baselines_lib.source_path(t, out))]
+  if existing:
+    raise ValueError(
+        f'Exporting sources would overwrite {", ".join(existing)}; pass '
+        '--overwrite to replace them, or export elsewhere '
+        '(--config.export_sources_to).')
+
+
+def default_command(args=None):
+  """The launcher's command line with `args` (default: this process's)."""
+  args = sys.argv[1:] if args is None else args
+  return shlex.join(['python', '-m', 'launch.run'] + list(args))
+
+
+def run(config, workdir=None, launcher='local', ray_address=None,
+        overwrite=False, command=None):
   """Runs (or resumes) the sweep of `config` and writes the report.
+
+  Everything is checked before anything is written: the config (every
+  agent is built once, `experiment.check_agents`), the export target, Ray,
+  and the workdir's lock and config.
+
+  Args:
+    config: the experiment's ConfigDict.
+    workdir: default `workdir/<config.name>`.
+    launcher: 'local' or 'ray'.
+    ray_address: a Ray cluster's address; default: a Ray of the run's own.
+    overwrite: allow exporting source models over existing ones outside
+      the workdir.
+    command: the command line recorded with the runs and exported sources.
 
   Returns:
     The path of `report.md`.
 
   Raises:
-    ValueError: for a bad config, workdir or launcher.
+    ValueError: for a bad config, workdir or launcher, a workdir in use,
+      or one that holds runs of another config or other source models.
   """
   experiment = experiment_lib.build(config)
   if launcher not in ('local', 'ray'):
     raise ValueError(f"Unknown launcher {launcher!r}; valid: local, ray.")
   workdir = workdir or os.path.join('workdir', config.name)
   plain = _plain(config)
-  prepare_workdir(workdir, plain)
+  experiment_lib.check_agents(experiment, plain)
+  check_export(experiment, workdir, overwrite)
+  if launcher == 'ray':
+    _import_ray()
+  plain['source_sha256'] = experiment.source_sha256()
+  plain['command'] = command or default_command()
+  # Ray is connected to before the workdir is touched: a cluster that
+  # cannot be reached leaves nothing behind.
+  disconnect = (connect_ray(config.num_workers, ray_address)
+                if launcher == 'ray' else (lambda: None))
+  try:
+    try:
+      os.makedirs(workdir, exist_ok=True)
+    except OSError as err:
+      raise ValueError(f'Workdir {workdir!r} is not writable: '
+                       f'{err.strerror or err}.') from None
+    with WorkdirLock(workdir):
+      prepare_workdir(workdir, plain)
+      _train(experiment, workdir, plain, launcher)
+      out = export_dir(config, workdir)
+      if out is not None:
+        report_lib.export_sources(workdir, experiment, out, plain['command'])
+      return report_lib.write_report([workdir], workdir)
+  finally:
+    disconnect()
+
+
+def _train(experiment, workdir, plain, launcher):
+  """Trains every run the workdir does not hold yet."""
+  config = experiment.config
   jobs = pending_jobs(experiment, workdir)
   done = len(experiment.seeds) * len(experiment.targets) * len(
       experiment.methods) - sum(len(j.seeds) for j in jobs)
-  print(f'{experiment.config.name}: {len(jobs)} jobs to run, {done} runs '
-        f'already done, workdir {workdir}', flush=True)
+  print(f'{config.name}: {len(jobs)} jobs to run, {done} runs already done, '
+        f'workdir {workdir}', flush=True)
   start = time.time()
   if jobs:
     progress = _Progress(sum(len(j.seeds) for j in jobs) * config.episodes)
@@ -243,10 +461,7 @@ def run(config, workdir=None, launcher='local', ray_address=None):
       if launcher == 'local':
         _run_local(experiment, workdir, jobs, plain, progress)
       else:
-        _run_ray(experiment, workdir, jobs, plain, progress, ray_address)
+        _run_ray(workdir, jobs, plain, progress)
     finally:
       progress.close()
   logging.info('Sweep done in %.0f s.', time.time() - start)
-  if config.export_sources_to:
-    report_lib.export_sources(workdir, experiment, config.export_sources_to)
-  return report_lib.write_report([workdir], workdir)

@@ -139,6 +139,14 @@ def test_more_methods_or_seeds_extend_a_sweep(tmp_path):
     (['--config.episodes=0'], 'episodes must be an integer >= 1'),
     (['--config.methods=apgt_a2'], 'alpha must be in [0, 1]'),
     (['--config.methods='], 'methods is empty'),
+    # Nested values are checked before anything is written, too.
+    (['--config.methods=apgt_a0.5', '--config.apgt.advantage=onestep'],
+     "apgt_a0.5 on reacher3/g: advantage must be 'gae' or 'one_step'"),
+    (['--config.methods=apgt_a0.5', '--config.apgt.archive_size=0'],
+     'archive_size must be an integer >= 1'),
+    (['--config.ppo.num_envs=0'], 'PPOConfig.num_envs must be an integer'),
+    (['--config.methods=ptf', '--config.ptf.memory_size=0'],
+     'memory_size must be an integer >= 1'),
 ])
 def test_bad_input_is_one_line(tmp_path, override, message):
   workdir = tmp_path / 'wd'
@@ -153,7 +161,9 @@ def test_bad_input_is_one_line(tmp_path, override, message):
 @pytest.mark.parametrize('args,message', [
     (['--config=configs/nope.py'], 'nope.py'),
     (['--config=configs/reacher3.py', '--config.nope=1'],
-     "unknown config key 'nope'"),
+     'unknown config key nope'),
+    (['--config=configs/reacher3.py', '--config.num_seed=1'],
+     'unknown config key num_seed; did you mean num_seeds?'),
     (['--config=configs/reacher3.py', '--config.num_seeds=x'], 'num_seeds'),
 ])
 def test_bad_config_file_or_key(args, message):

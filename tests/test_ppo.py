@@ -69,11 +69,13 @@ def test_truncation_bootstraps_from_final_observation():
   agent.observe(_transition(agent, other, -1.0, False, True, obs, final))
   agent.act(obs)
   agent.observe(_transition(agent, obs, 1.0, True, False, other, final))
-  next_values = agent.next_values()
+  rollout = agent.rollout()
+  next_values = rollout.next_values
   np.testing.assert_allclose(next_values[0], agent.value(other), rtol=1e-6)
   np.testing.assert_allclose(next_values[1], agent.value(final), rtol=1e-6)
-  adv, ret = agent.advantages()
-  values = agent._buf['values']  # pylint: disable=protected-access
+  adv, ret = agent.advantages(rollout)
+  values = rollout.values
+  np.testing.assert_allclose(values[0], agent.value(obs), rtol=1e-6)
   gamma = agent.config.gamma
   # Step 2 terminated: A = r - V(s), nothing bootstrapped.
   np.testing.assert_allclose(adv[2], 1.0 - values[2], rtol=1e-6)

@@ -27,7 +27,7 @@ from agents import core
 from agents.apgt import selection
 from agents.apgt import transfer
 from agents.ppo import PPO
-from agents.sources import SourceModel
+from agents.sources import load_sources
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,7 +66,8 @@ class APGT(PPO):
       task: the target task (`agents.TaskInfo`).
       seeds: one seed per run.
       config: PPO's config.
-      sources: `(source_id, checkpoint_path)` pairs.
+      sources: `agents.sources.SourceModel`s for this task, or
+        `(source_id, checkpoint_path)` pairs.
       options: `APGTOptions` or a mapping of its fields.
       alpha: overrides `options.alpha` (the method name's alpha).
 
@@ -78,8 +79,7 @@ class APGT(PPO):
     self.options = core.options_from(APGTOptions, options, alpha=alpha)
     if not sources:
       raise ValueError('APGT needs at least one source (source_id, path).')
-    self.sources = [SourceModel(sid, path, task.state_names,
-                                task.action_names) for sid, path in sources]
+    self.sources = load_sources(sources, task)
     self.archive = selection.Archive(self.num_seeds, task.obs_dim,
                                      self.options.archive_size)
     self._selection = None
@@ -95,43 +95,42 @@ class APGT(PPO):
     source_values = np.stack([s.value(archive) for s in self.sources])
     return selection.select_source(source_values, target_values)
 
-  def _source_values(self, selected):
+  def _source_values(self, rollout, selected):
     """V_S(s) and V_S(s') of the rollout under each run's selected source.
 
     Each run evaluates only the source it selected on the rollout: the
     transfer is O(1) in the number of sources (Sec. III-C); the selection
     itself evaluates every source, on the archive only.
     """
-    buf = self._buf
-    values = np.zeros_like(buf['values'])
-    next_values = np.zeros_like(buf['values'])
+    values = np.zeros_like(rollout.values)
+    next_values = np.zeros_like(rollout.values)
     for n, source in enumerate(self.sources):
       runs = np.flatnonzero(selected == n)
       if not len(runs):
         continue
-      values[:, runs] = source.value(buf['raw_obs'][:, runs])
+      values[:, runs] = source.value(rollout.raw_obs[:, runs])
       nxt = np.empty_like(values[:, runs])
       nxt[:-1] = values[1:, runs]
-      nxt[-1] = source.value(self._last_next_obs[runs])
-      truncated = buf['truncated'][:, runs]
+      nxt[-1] = source.value(rollout.raw_next_obs[runs])
+      truncated = rollout.truncated[:, runs]
       if truncated.any():
-        final = np.nan_to_num(buf['raw_final_obs'][:, runs])
+        final = np.nan_to_num(rollout.raw_final_obs[:, runs])
         nxt = np.where(truncated, source.value(final), nxt)
       next_values[:, runs] = nxt
     return values, next_values
 
-  def advantages(self):
-    cfg, buf = self.config, self._buf
+  def advantages(self, rollout):
+    cfg = self.config
     # Alg. 2, line 2: the rollout's states, [T, R, B, D] -> [R, T * B, D].
-    states = np.moveaxis(buf['raw_obs'], 0, 1)
+    states = np.moveaxis(rollout.raw_obs, 0, 1)
     self.archive.add(states.reshape(self.num_seeds, -1, self.task.obs_dim))
     selected, distances = self.select_sources()
     self._selection = (selected, distances)
-    source_values, source_next = self._source_values(selected)
+    source_values, source_next = self._source_values(rollout, selected)
     return transfer.transfer_advantages(
-        buf['rewards'], buf['values'], self.next_values(), source_values,
-        source_next, buf['terminated'], buf['truncated'], self.options.alpha,
-        cfg.gamma, cfg.gae_lambda, self.options.advantage)
+        rollout.rewards, rollout.values, rollout.next_values, source_values,
+        source_next, rollout.terminated, rollout.truncated,
+        self.options.alpha, cfg.gamma, cfg.gae_lambda, self.options.advantage)
 
   def update(self):
     metrics = super().update()

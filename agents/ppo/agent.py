@@ -14,11 +14,14 @@ The update (Sec. IV-A; CleanRL's `ppo_continuous_action.py`):
 3. `update_epochs` passes of `num_minibatches` minibatches, each minimising
    the clipped surrogate + `vf_coef` * value loss - `ent_coef` * entropy.
 
-Subclasses change one step each: `advantages` (the transfer agent blends in
-a source critic's TD errors, eqs. 11-13) and `extra_actor_loss` (PTF adds
-policy distillation).
+Subclasses change one step each, through public hooks that see the stored
+rollout as a named `Rollout`: `advantages(rollout)` (the transfer agent
+blends in a source critic's TD errors, eqs. 11-13), `batch_extras(rollout)`
+(per-step arrays added to every minibatch) and `extra_actor_loss(mb)` (PTF
+adds policy distillation).
 """
 
+import dataclasses
 from typing import Dict, Optional
 
 import numpy as np
@@ -31,6 +34,48 @@ from agents import networks
 from agents.normalizer import RunningNormalizer
 from agents.ppo import learning
 from agents.ppo.config import PPOConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class Rollout:
+  """The stored rollout an update learns from, as the hooks see it.
+
+  Arrays are views of the agent's buffer (do not write to them), with time
+  first: [T, R, B, ...] for T = `rollout_length` steps, R runs, B envs.
+
+  Attributes:
+    raw_obs: the observations the actions were chosen on, as the env gave
+      them [T, R, B, obs_dim].
+    obs: the same, as the networks saw them (normalised) [T, R, B, obs_dim].
+    actions: the sampled (unclipped) actions [T, R, B, act_dim]; the env got
+      them clipped to [-1, 1].
+    log_prob: log pi(a|s) of the behaviour policy [T, R, B] (summed over
+      action dims).
+    values: V(s_t) of the target critic [T, R, B].
+    next_values: V(s_{t+1}) [T, R, B]: of the next state within the
+      episode, of the final observation where the episode was truncated, and
+      to be ignored where it terminated (see `learning.td_errors`).
+    rewards: [T, R, B].
+    terminated: [T, R, B] bool; the goal was reached: no bootstrap.
+    truncated: [T, R, B] bool; the time limit: bootstrap from the final
+      observation.
+    raw_final_obs: the ended episode's last observation where `terminated |
+      truncated`, NaN elsewhere [T, R, B, obs_dim].
+    raw_next_obs: the observation after the rollout's last step [R, B,
+      obs_dim] (after an auto-reset, the new episode's first).
+  """
+
+  raw_obs: np.ndarray
+  obs: np.ndarray
+  actions: np.ndarray
+  log_prob: np.ndarray
+  values: np.ndarray
+  next_values: np.ndarray
+  rewards: np.ndarray
+  terminated: np.ndarray
+  truncated: np.ndarray
+  raw_final_obs: np.ndarray
+  raw_next_obs: np.ndarray
 
 
 class PPO(core.Agent):
@@ -82,9 +127,6 @@ class PPO(core.Agent):
     self._t = 0
     self._pending = None
     self._last_next_obs = None
-    # Buffer entries a subclass adds to every minibatch (e.g. PTF's source
-    # policy targets), as [T, R, B, ...] arrays in `self._buf`.
-    self.extra_batch_keys = ()
 
   # -- networks --------------------------------------------------------------
 
@@ -109,14 +151,33 @@ class PPO(core.Agent):
 
   # -- acting ------------------------------------------------------------------
 
+  def check_obs(self, obs) -> np.ndarray:
+    """`obs` as float64 [R, B, obs_dim].
+
+    Raises:
+      ValueError: for any other shape, naming the expected one.
+    """
+    obs = np.asarray(obs, dtype=np.float64)
+    if obs.ndim != 3 or obs.shape[0] != self.num_seeds or (
+        obs.shape[2] != self.task.obs_dim):
+      raise ValueError(
+          f'Expected observations [R, B, obs_dim] = [{self.num_seeds}, B, '
+          f'{self.task.obs_dim}] (runs, envs per run, dims of '
+          f'{self.task.task_id}), got shape {obs.shape}; for one env of one '
+          'run, pass obs[None, None].')
+    return obs
+
   def act(self, obs, deterministic=False):
     """Samples actions for obs [R, B, obs_dim]; returns them clipped to [-1, 1].
 
     In training mode (the default) the running normaliser folds in `obs`
     and the step is recorded for `observe`. `deterministic=True` returns the
     policy mean and records nothing (evaluation).
+
+    Raises:
+      ValueError: if `obs` is not [R, B, obs_dim].
     """
-    obs = np.asarray(obs, dtype=np.float64)
+    obs = self.check_obs(obs)
     if deterministic:
       mean, _ = self.policy(obs)
       return np.clip(mean.double().numpy(), -1.0, 1.0)
@@ -165,27 +226,54 @@ class PPO(core.Agent):
 
   # -- learning ----------------------------------------------------------------
 
-  def next_values(self):
-    """V(s_{t+1}) for every stored step [T, R, B] (see `learning.td_errors`)."""
+  @property
+  def rollout_step(self) -> int:
+    """How many steps of the current rollout are stored (0 after an update).
+
+    During `observe`, before `super().observe(...)`, it is the index t of
+    the step being recorded.
+    """
+    return self._t
+
+  def rollout(self) -> Rollout:
+    """The stored rollout (complete when `rollout_step == rollout_length`)."""
     buf = self._buf
     next_values = np.empty_like(buf['values'])
     next_values[:-1] = buf['values'][1:]
     next_values[-1] = self.value(self._last_next_obs)
-    return np.where(buf['truncated'], buf['final_values'], next_values)
+    next_values = np.where(buf['truncated'], buf['final_values'], next_values)
+    return Rollout(
+        raw_obs=buf['raw_obs'], obs=buf['obs'], actions=buf['actions'],
+        log_prob=buf['log_prob'], values=buf['values'],
+        next_values=next_values, rewards=buf['rewards'],
+        terminated=buf['terminated'], truncated=buf['truncated'],
+        raw_final_obs=buf['raw_final_obs'],
+        raw_next_obs=self._last_next_obs)
 
-  def advantages(self):
-    """GAE advantages and returns [T, R, B] of the stored rollout."""
-    cfg, buf = self.config, self._buf
+  # -- hooks for agents built on PPO --------------------------------------------
+
+  def advantages(self, rollout: Rollout):
+    """The actor's advantages and the critic's returns [T, R, B] (GAE)."""
+    cfg = self.config
     return learning.compute_gae(
-        buf['rewards'], buf['values'], self.next_values(), buf['terminated'],
-        buf['truncated'], cfg.gamma, cfg.gae_lambda)
+        rollout.rewards, rollout.values, rollout.next_values,
+        rollout.terminated, rollout.truncated, cfg.gamma, cfg.gae_lambda)
+
+  def batch_extras(self, rollout: Rollout) -> Dict[str, np.ndarray]:
+    """Per-step arrays [T, R, B, ...] to add to every minibatch; PPO: none.
+
+    Called once per update, after `advantages`; each entry reaches
+    `extra_actor_loss` as an [R, M, ...] tensor under its key.
+    """
+    del rollout
+    return {}
 
   def extra_actor_loss(self, mb) -> torch.Tensor:
     """Per-run extra term of the actor loss [R]; PPO has none.
 
-    `mb` holds the minibatch ([R, M, ...] tensors: `obs`, `actions`,
-    `log_prob`, `advantages`, `returns`, `extra_batch_keys`) and `mean`, the
-    actor's output on it.
+    `mb` holds the minibatch ([R, M, ...] float32 tensors: `obs` (as the
+    networks see it), `actions`, `log_prob`, `advantages`, `returns`, and
+    every key of `batch_extras`) and `mean`, the actor's output on it.
     """
     del mb
     return torch.zeros(self.num_seeds)
@@ -194,7 +282,9 @@ class PPO(core.Agent):
     cfg = self.config
     if self._t < cfg.rollout_length:
       return None
-    advantages, returns = self.advantages()
+    rollout = self.rollout()
+    advantages, returns = self.advantages(rollout)
+    extras = self.batch_extras(rollout)
     buf = self._buf
     n = cfg.rollout_length * cfg.num_envs
 
@@ -206,7 +296,7 @@ class PPO(core.Agent):
     batch = {'obs': flat(buf['obs']), 'actions': flat(buf['actions']),
              'log_prob': flat(buf['log_prob']), 'advantages': flat(advantages),
              'returns': flat(returns)}
-    batch.update({k: flat(buf[k]) for k in self.extra_batch_keys})
+    batch.update({k: flat(v) for k, v in extras.items()})
     frozen_state = self._snapshot_frozen()
     mb_size = n // cfg.num_minibatches
     seeds = torch.arange(self.num_seeds)[:, None]

@@ -35,7 +35,7 @@ from agents import core
 from agents import networks
 from agents.ppo import PPO
 from agents.ptf import learning
-from agents.sources import SourceModel
+from agents.sources import load_sources
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,8 +110,7 @@ class PTF(PPO):
     self.options = core.options_from(PTFOptions, options)
     if not sources:
       raise ValueError('PTF needs at least one source (source_id, path).')
-    self.sources = [SourceModel(sid, path, task.state_names,
-                                task.action_names) for sid, path in sources]
+    self.sources = load_sources(sources, task)
     action_index = self.sources[0].action_index
     if any(not np.array_equal(s.action_index, action_index)
            for s in self.sources):
@@ -143,9 +142,10 @@ class PTF(PPO):
     self._mem_size, self._mem_pos = 0, 0
     a_src = len(action_index)
     tbr = (cfg.rollout_length,) + shape
-    self._buf['src_mean'] = np.zeros(tbr + (a_src,))
-    self._buf['src_std'] = np.ones(tbr + (a_src,))
-    self.extra_batch_keys = ('src_mean', 'src_std')
+    # The running option's source policy at every step of the rollout: the
+    # distillation targets (`batch_extras`).
+    self._targets = {'src_mean': np.zeros(tbr + (a_src,)),
+                     'src_std': np.ones(tbr + (a_src,))}
 
   # -- options -----------------------------------------------------------------
 
@@ -183,16 +183,17 @@ class PTF(PPO):
     return super().act(obs, deterministic)
 
   def observe(self, transition):
-    t = self._t
+    t = self.rollout_step
     super().observe(transition)
     obs = np.asarray(transition.obs, dtype=np.float64)
     options = self._running_at_act
     # The running option's source policy on this step's states: the
     # distillation target of the PPO update (stored with the rollout).
-    src_mean = np.zeros(self._buf['src_mean'].shape[1:])
+    src_mean = np.zeros(self._targets['src_mean'].shape[1:])
     src_std = np.ones_like(src_mean)
     agree = np.zeros(options.shape + (len(self.sources),), bool)
-    actions = np.clip(self._buf['actions'][t], -1.0, 1.0)[
+    # The executed (clipped) actions, in the sources' action dims.
+    actions = np.asarray(transition.actions, dtype=np.float64)[
         ..., self.action_index.numpy()]
     for n, source in enumerate(self.sources):
       mean, std = source.policy(obs)
@@ -200,8 +201,8 @@ class PTF(PPO):
       rows = options == n
       src_mean[rows] = mean[rows]
       src_std[rows] = np.broadcast_to(std, mean.shape)[rows]
-    self._buf['src_mean'][t] = src_mean
-    self._buf['src_std'][t] = src_std
+    self._targets['src_mean'][t] = src_mean
+    self._targets['src_std'][t] = src_std
 
     ended = np.asarray(transition.terminated) | np.asarray(
         transition.truncated)
@@ -286,6 +287,10 @@ class PTF(PPO):
       self.option_target.load_state_dict(self.option_net.state_dict())
 
   # -- distillation --------------------------------------------------------------
+
+  def batch_extras(self, rollout):
+    del rollout
+    return self._targets
 
   def extra_actor_loss(self, mb):
     """Per run: w(episode) * mean H(pi_source(.|s~), pi_theta(.|s))."""
