@@ -113,7 +113,8 @@ class SourceModel:
     """Mean [..., A_S] and std [A_S] of the source policy on target states."""
     z, lead = self._inputs(target_obs)
     with torch.no_grad():
-      mean = self.actor(z).double().numpy().reshape(lead + (-1,))
+      mean = self.actor(z).double().numpy().reshape(
+          lead + (len(self.action_names),))
     return mean, np.exp(self.log_std.double().numpy().reshape(-1))
 
 

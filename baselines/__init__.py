@@ -18,6 +18,10 @@ SCORES_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)),
 SOURCE_TASKS = ('reacher2/G1', 'reacher2/G2', 'reacher2/G3', 'reacher2/G4')
 
 
-def source_path(task_id, directory=SOURCES_DIR):
-  """Where the source model of `task_id` lives, e.g. reacher2_G1.pt."""
-  return os.path.join(directory, task_id.replace('/', '_') + '.pt')
+def source_path(task_id, directory=None):
+  """Where the source model of `task_id` lives, e.g. reacher2_G1.pt.
+
+  `directory` None or empty: the shipped models, `SOURCES_DIR`.
+  """
+  return os.path.join(directory or SOURCES_DIR,
+                      task_id.replace('/', '_') + '.pt')

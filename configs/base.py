@@ -22,8 +22,9 @@ def get_config():
   config.name = 'base'  # Experiment name; the default workdir's name.
   config.targets = 'reacher3/g'  # Comma-separated target task ids.
   config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
-  # Directory of the source models, one `<domain>_<task>.pt` per source.
-  config.sources_dir = 'baselines/sources'
+  # Directory of the source models, one `<domain>_<task>.pt` per source;
+  # empty: the shipped models (baselines/sources of the installed package).
+  config.sources_dir = ''
   config.methods = PAPER_METHODS  # Comma-separated method names.
   config.num_seeds = 20  # Independent runs per method and target (paper: 20).
   config.seed_offset = 0  # Runs use seeds seed_offset .. + num_seeds - 1.

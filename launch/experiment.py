@@ -18,10 +18,11 @@ from launch import methods as methods_lib
 # Config keys that change no run's numbers: how runs are executed, and which
 # runs exist (a run is keyed by target, method and seed). A workdir may be
 # resumed, or extended with more targets, methods or seeds, under other
-# values of these; every other key must match.
+# values of these; every other key must match. Where the source models lie
+# (`sources_dir`) is one of them: what they are is `source_sha256`.
 EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
                   'num_seeds', 'seed_offset', 'export_sources',
-                  'export_sources_to', 'command')
+                  'export_sources_to', 'command', 'sources_dir')
 
 
 def _split(text):

@@ -69,6 +69,9 @@ def _parse_flags(argv):
   """absl's flag parsing, with bad flags or config keys as one line."""
   try:
     return flags.FLAGS(argv)
+  except OSError as err:  # A config file that is missing or fails to load.
+    raise SystemExit(f'error: cannot load --config: {_one_line(err)}'
+                     ) from None
   except flags.Error as err:
     raise SystemExit(f'error: {_one_line(err)}') from None
   except (AttributeError, KeyError) as err:

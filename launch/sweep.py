@@ -155,6 +155,20 @@ def pending_jobs(experiment, workdir):
   return jobs
 
 
+class JobFailed(RuntimeError):
+  """A job raised while training: a bug to see with its traceback, not a
+  bad input (those are refused before anything runs). The jobs that ended
+  before it are recorded; rerunning resumes."""
+
+
+def _result(job, get):
+  try:
+    return get()
+  except Exception as err:  # pylint: disable=broad-except
+    raise JobFailed(f'job {job.key} failed: {type(err).__name__}: {err}; the '
+                    'finished jobs are kept, rerun to resume') from err
+
+
 def _write_result(workdir, job, record, checkpoint):
   with atomic.atomic_open(
       os.path.join(workdir, 'checkpoints', job.key + '.pt'), 'wb') as f:
@@ -228,9 +242,9 @@ def _run_local(experiment, workdir, jobs, plain, progress):
   workers = min(experiment.config.num_workers, len(jobs))
   if workers == 1:  # In this process: no start-up cost, easy to debug.
     for job in jobs:
-      record, checkpoint = jobs_lib.run_job(
+      record, checkpoint = _result(job, lambda job=job: jobs_lib.run_job(
           job, plain, os.path.join(workdir, 'metrics', job.key + '.jsonl'),
-          _DirectQueue(progress))
+          _DirectQueue(progress)))
       _write_result(workdir, job, record, checkpoint)
       logging.info('Finished %s in %.0f s.', job.key, record['wall_seconds'])
     return
@@ -256,7 +270,7 @@ def _run_local(experiment, workdir, jobs, plain, progress):
           progress.add(episodes, successes)
         for future in finished:
           job = futures[future]
-          record, checkpoint = future.result()
+          record, checkpoint = _result(job, future.result)
           _write_result(workdir, job, record, checkpoint)
           logging.info('Finished %s in %.0f s.', job.key,
                        record['wall_seconds'])
@@ -345,7 +359,7 @@ def _run_ray(workdir, jobs, plain, progress):
   while pending:
     finished, pending = ray.wait(pending, num_returns=1)
     job = refs[finished[0]]
-    record, checkpoint = ray.get(finished[0])
+    record, checkpoint = _result(job, lambda ref=finished[0]: ray.get(ref))
     _write_result(workdir, job, record, checkpoint)
     progress.add(len(job.seeds) * record['episodes'],
                  int(sum(map(sum, record['success']))))

@@ -160,6 +160,7 @@ def test_bad_input_is_one_line(tmp_path, override, message):
 
 @pytest.mark.parametrize('args,message', [
     (['--config=configs/nope.py'], 'nope.py'),
+    (['--config=configs/nope.py', '--config.num_seeds=1'], 'nope.py'),
     (['--config=configs/reacher3.py', '--config.nope=1'],
      'unknown config key nope'),
     (['--config=configs/reacher3.py', '--config.num_seed=1'],

@@ -1,25 +1,46 @@
-"""The README's "Plug in your own agent" example, run as written."""
+"""Plug-in agents: the README's examples, run as written, and the contract
+of what the launcher hands an agent (sources and options by signature)."""
 
+import importlib
+import json
+import os
 import re
+import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import agents
 import hetero_suite
 from agents import loop
+from agents.sources import SourceModel
+from launch import experiment
+from launch import jobs
+from launch import report
+from launch import stats
+from launch import sweep
+from tests.test_launch import ROOT, _report, _tiny
 
-README = __file__.rsplit('/tests/', 1)[0] + '/README.md'
+README = os.path.join(ROOT, 'README.md')
+TINY = ['--config.num_seeds=2', '--config.episodes=6',
+        '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2']
 
 
-def _example_module():
-  text = open(README).read()
-  section = text.split('### Plug in your own agent', 1)[1]
-  return re.findall(r'```python\n(.*?)```', section, re.S)[0]
+def readme_modules():
+  """{file name: code} of the README's Python blocks that are modules (their
+  docstring opens with the file name, e.g. `\"\"\"my_agent.py: ...`)."""
+  blocks = re.findall(r'```python\n(.*?)```', open(README).read(), re.S)
+  modules = {}
+  for block in blocks:
+    match = re.match(r'"""(\w+\.py): ', block)
+    if match:
+      modules[match.group(1)] = block
+  return modules
 
 
 def test_readme_agent_runs_through_the_loop(tmp_path, monkeypatch):
-  (tmp_path / 'my_agent.py').write_text(_example_module())
+  (tmp_path / 'my_agent.py').write_text(readme_modules()['my_agent.py'])
   monkeypatch.syspath_prepend(str(tmp_path))
   seeds = [0, 1]
   venv = hetero_suite.VectorEnv.for_seeds('reacher2', 'g', seeds, 2)
@@ -31,3 +52,157 @@ def test_readme_agent_runs_through_the_loop(tmp_path, monkeypatch):
   agent.save(str(tmp_path / 'ckpt.json'))
   agent.restore(str(tmp_path / 'ckpt.json'))
   sys.modules.pop('my_agent', None)
+
+
+def _launch(tmp_path, *args):
+  return subprocess.run(
+      [sys.executable, '-m', 'launch.run', *args], capture_output=True,
+      text=True, cwd=tmp_path, check=False,
+      env=dict(os.environ, MUJOCO_GL='egl', PYTHONPATH=f'{tmp_path}:{ROOT}'))
+
+
+def test_readme_transfer_agent_through_the_launcher(tmp_path):
+  modules = readme_modules()
+  for name in ('kickstart.py', 'kick_config.py'):
+    (tmp_path / name).write_text(modules[name])
+  # The README's command, on a small budget, from the user's own folder.
+  proc = _launch(tmp_path, '--config=kick_config.py', '--config.agent.beta=2.0',
+                 *TINY)
+  assert proc.returncode == 0, proc.stderr[-3000:]
+  workdir = tmp_path / 'workdir' / 'kickstart'
+  results = _report(str(workdir))['results']
+  assert {r['method'] for r in results} == {'kickstart:Kickstart'}
+  for r in results:  # Its selection shares, as APGT's.
+    assert sorted(r['selection']) == [f'reacher2/G{k}' for k in range(1, 5)]
+    shares = np.array(list(r['selection'].values()))
+    assert set(np.round(shares.sum(0), 2)) <= {0.0, 1.0} and shares.sum()
+  with open(workdir / 'config.json') as f:
+    stored = json.load(f)
+  assert stored['agent'] == {'beta': 2.0, 'decay_updates': 40}
+  assert len(stored['source_sha256']) == 4
+  # Its own keys are part of the workdir's identity.
+  proc = _launch(tmp_path, '--config=kick_config.py', '--config.agent.beta=1.0',
+                 *TINY)
+  assert proc.returncode != 0 and 'differs in: agent' in proc.stderr
+  assert proc.stderr.strip().count('\n') == 0, proc.stderr
+  # Judged against the reference scores: another budget is refused...
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.report', str(workdir),
+       os.path.join(ROOT, 'baselines', 'scores', 'reacher3.json')],
+      capture_output=True, text=True, cwd=tmp_path, check=False)
+  assert proc.returncode != 0 and 'Traceback' not in proc.stderr
+  assert 'episode budget 6 vs 1000' in proc.stderr
+  # ... a PPO sweep of the same budget gives verdicts, in comparison.md.
+  ppo = tmp_path / 'ppo'
+  proc = _launch(tmp_path, f'--config={ROOT}/configs/reacher3.py',
+                 '--config.methods=ppo', f'--workdir={ppo}', *TINY)
+  assert proc.returncode == 0, proc.stderr[-3000:]
+  before = (workdir / 'report.md').read_text()
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.report', str(workdir), str(ppo),
+       '--names=mine,ref'], capture_output=True, text=True, cwd=tmp_path,
+      check=False)
+  assert proc.returncode == 0, proc.stderr[-3000:]
+  assert (workdir / 'report.md').read_text() == before
+  comparison = json.loads((workdir / 'comparison.json').read_text())
+  rows = comparison['verdicts']
+  assert {(v['target'], v['method'], v['reference']) for v in rows} == {
+      (t, 'kickstart:Kickstart [mine]', 'ppo [ref]')
+      for t in ('reacher3/g', 'reacher3/g_prime')}
+  for v in rows:
+    assert v['ci95'][0] <= v['difference'] <= v['ci95'][1]
+    assert v['verdict'] in ('better', 'worse') or v['verdict'].startswith(
+        'no difference at 2 vs 2 runs')
+  text = (workdir / 'comparison.md').read_text()
+  assert '## Verdict' in text and 'kickstart:Kickstart [mine]' in text
+
+
+# -- the contract -------------------------------------------------------------
+
+CALLS = []
+
+
+def plain_factory(task, seeds, config=None):
+  CALLS.append(('plain', task.task_id))
+  return agents.make('ppo', task, seeds, config)
+
+
+def transfer_factory(task, seeds, config=None, sources=(), options=None):
+  CALLS.append(('transfer', [s.source_id for s in sources], options))
+  assert all(isinstance(s, SourceModel) for s in sources)
+  assert sources[0].state_names == tuple(
+      n for n in task.state_names if n not in ('joint_cos/2', 'joint_sin/2'))
+  return agents.make('ppo', task, seeds, config)
+
+
+def test_sources_and_options_are_passed_by_signature():
+  info = experiment.task_info('reacher3/g')
+  config = dict(_tiny().to_dict())
+  # The factories as the launcher imports them (pytest may have imported
+  # this file under another module name).
+  calls = importlib.import_module('tests.test_plugin').CALLS
+  calls.clear()
+  jobs.make_agent('tests.test_plugin:plain_factory', (0,), config, info)
+  config['agent'] = {'beta': 0.5}
+  jobs.make_agent('tests.test_plugin:transfer_factory', (0,), config, info)
+  assert calls == [('plain', 'reacher3/g'),
+                   ('transfer', [f'reacher2/G{k}' for k in range(1, 5)],
+                    {'beta': 0.5})]
+  # Options for an agent that takes none: an error, not silently dropped.
+  with pytest.raises(ValueError, match=r"takes no options.*\['beta'\]"):
+    jobs.make_agent('tests.test_plugin:plain_factory', (0,), config, info)
+  # A source model for another target is refused by the paper's agents.
+  other = experiment.task_info('reacher4/g')
+  model = SourceModel('reacher2/G1', os.path.join(
+      ROOT, 'baselines', 'sources', 'reacher2_G1.pt'), other.state_names,
+      other.action_names)
+  with pytest.raises(ValueError, match='other dims than reacher3/g'):
+    agents.make('apgt', info, (0,), None, sources=[model])
+
+
+def test_bad_plugin_option_leaves_no_workdir(tmp_path):
+  config = _tiny(methods='tests.test_plugin:plain_factory')
+  config.unlock()
+  config.agent = {'beta': 1.0}
+  workdir = tmp_path / 'wd'
+  with pytest.raises(ValueError, match='plain_factory on reacher3/g: .*takes '
+                     'no options'):
+    sweep.run(config, str(workdir))
+  assert not workdir.exists()
+
+
+# -- the verdict's statistics ----------------------------------------------------
+
+
+def test_iqm_difference_hand_worked():
+  # IQM of 4 runs: the mean of the middle two. [0, .2, .4, 1] -> 0.3;
+  # [.1, .1, .1, .1] -> 0.1; the difference 0.2.
+  diff, lo, hi = stats.iqm_difference([0.0, 0.2, 0.4, 1.0], [0.1] * 4)
+  assert diff == pytest.approx(0.2)
+  assert lo <= diff <= hi
+  # Every resample of constant runs has the same IQMs: the interval is the
+  # point, and it excludes 0.
+  assert stats.iqm_difference([1.0] * 5, [0.0] * 5) == (1.0, 1.0, 1.0)
+  assert stats.verdict(1.0, 1.0, 5, 5) == 'better'
+  assert stats.verdict(-0.3, -0.1, 5, 5) == 'worse'
+  assert stats.verdict(-0.1, 0.2, 20, 20) == 'no difference at 20 vs 20 runs'
+  # Resampling is within each method: 8 runs of 0/1 against 8 runs of 0.5
+  # give an interval around the 0 difference.
+  diff, lo, hi = stats.iqm_difference([0.0, 1.0] * 4, [0.5] * 8)
+  assert diff == 0.0 and lo < 0 < hi
+
+
+def test_verdicts_of_report_entries():
+  def entry(label, method, per_run, episodes=10):
+    return {'target': 't/g', 'method': f'{method} [{label}]', 'label': label,
+            'episodes': episodes, 'time_limit': 2.0,
+            'final_success': {'per_run': per_run}}
+  rows = report.verdicts([entry('a', 'x', [1.0] * 4),
+                          entry('b', 'ppo', [0.0] * 4),
+                          entry('b', 'apgt', [1.0] * 4)], 'a', {'b'})
+  assert [(v['reference'], v['difference'], v['verdict']) for v in rows] == [
+      ('ppo [b]', 1.0, 'better'),
+      ('apgt [b]', 0.0, 'no difference at 4 vs 4 runs')]
+  with pytest.raises(ValueError, match='episode budget 10 vs 20'):
+    report.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
+                    'a', {'b'})
