@@ -144,11 +144,11 @@ def options_from(cls, options=None, **overrides):
 # - `config`: PPO's config (a dict of `PPOConfig` fields, `config.ppo` of
 #   the experiment), which every agent gets; an agent not built on PPO may
 #   ignore it.
-# - `sources` (only if the factory takes a parameter of that name, or
-#   **kwargs): one `agents.sources.SourceModel` per entry of the
+# - `sources` (only if the factory names a parameter `sources`; **kwargs
+#   does not count): one `agents.sources.SourceModel` per entry of the
 #   experiment's `config.sources`, in that order, already fitted to `task`
 #   (state and action correspondence).
-# - `options` (only if the factory takes it): the agent's own config
+# - `options` (only if the factory names it): the agent's own config
 #   section as a dict: `config.agent` for an agent named by import path or a
 #   registered plug-in, `config.apgt` / `config.ptf` for the paper's.
 # - the method name's own keyword arguments (e.g. `alpha` of `apgt_a0.5`).
@@ -156,13 +156,18 @@ AgentFactory = Callable[..., Agent]
 
 
 def accepts(factory: AgentFactory, name: str) -> bool:
-  """Whether `factory` takes a keyword argument `name` (or **kwargs)."""
+  """Whether `factory` names a parameter `name` in its signature.
+
+  Only a named parameter counts: a `**kwargs` factory (e.g. a subclass that
+  forwards everything to `PPO.__init__`) is handed neither `sources` nor
+  `options`, which it might pass on to a base that takes neither.
+  """
   try:
     params = inspect.signature(factory).parameters
   except (TypeError, ValueError):
     return False
-  return name in params or any(
-      p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+  return name in params and params[name].kind in (
+      inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
 _REGISTRY: Dict[str, AgentFactory] = {}
 
 

@@ -9,6 +9,7 @@ from ml_collections import config_dict
 
 from agents.ppo.config import PPOConfig
 from agents.ptf.agent import PTFOptions
+from configs import protocols
 
 # The paper's six methods (Sec. IV-A): PPO, the proposed agent at four
 # transfer weights alpha (eq. 13), and PTF.
@@ -16,10 +17,14 @@ PAPER_METHODS = 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1,ptf'
 SOURCES = 'reacher2/G1,reacher2/G2,reacher2/G3,reacher2/G4'
 
 
-def get_config():
-  """Returns the base config."""
+def get_config(protocol=protocols.DEFAULT):
+  """Returns the base config under `protocol` (see configs/protocols.py)."""
   config = ml_collections.ConfigDict()
   config.name = 'base'  # Experiment name; the default workdir's name.
+  # The protocol (configs/protocols.py): 'paper' (one-step TD advantages and
+  # critic targets, eqs. 7, 11, 12, 15), 'gae' (GAE(0.95), the reference
+  # scores' protocol) or 'custom'. Pick it with --config=<file>:<protocol>.
+  config.protocol = protocols.DEFAULT
   config.targets = 'reacher3/g'  # Comma-separated target task ids.
   config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
   # Directory of the source models, one `<domain>_<task>.pt` per source;
@@ -57,4 +62,4 @@ def get_config():
   # your own config file (a locked config takes no new keys from the command
   # line), then override them with --config.agent.KEY=VALUE.
   config.agent = ml_collections.ConfigDict()
-  return config
+  return protocols.apply(config, protocol)

@@ -3,8 +3,8 @@
 from configs import base
 
 
-def get_config():
-  config = base.get_config()
+def get_config(protocol=base.protocols.DEFAULT):
+  config = base.get_config(protocol)
   config.name = 'reacher3'
   config.targets = 'reacher3/g,reacher3/g_prime'
   return config

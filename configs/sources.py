@@ -12,8 +12,8 @@ models in baselines/sources/ are replaced only when asked for explicitly:
 from configs import base
 
 
-def get_config():
-  config = base.get_config()
+def get_config(protocol=base.protocols.DEFAULT):
+  config = base.get_config(protocol)
   config.name = 'sources'
   config.targets = base.SOURCES  # The sources are this sweep's targets.
   config.sources = ''

@@ -213,7 +213,8 @@ def reward(distance):
   """Sec. IV-A: minus the distance over the reach, +1 on reaching the goal.
 
   Normalising by `REACH` keeps the scale equal across N; with 100 control
-  steps an episode's return lies in about [-100, 1].
+  steps an episode's return lies in [-195, 1] (the fingertip is at most
+  0.2 + 0.19 m from a goal, -1.95 a step).
   """
   distance = np.asarray(distance, dtype=np.float64)
   return -distance / REACH + reached(distance)

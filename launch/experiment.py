@@ -13,6 +13,7 @@ import agents
 import baselines
 import hetero_suite
 from agents import sources as sources_lib
+from configs import protocols
 from launch import methods as methods_lib
 
 # Config keys that change no run's numbers: how runs are executed, and which
@@ -110,6 +111,9 @@ def check_agents(experiment: Experiment, plain_config) -> None:
         jobs.make_agent(method.name, seeds, plain_config, info)
       except ValueError as err:
         raise ValueError(f'{method.name} on {target}: {err}') from None
+      except TypeError as err:  # A factory that does not fit the contract.
+        raise ValueError(f'{method.name} on {target}: the agent factory does '
+                         f'not fit agents/core.py\'s contract: {err}') from None
 
 
 def build(config) -> Experiment:
@@ -119,6 +123,7 @@ def build(config) -> Experiment:
     ValueError: one line naming the offending value and the valid choices.
   """
   c = config
+  protocols.check(c)
   for key in ('num_seeds', 'episodes', 'num_workers'):
     value = c[key]
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:

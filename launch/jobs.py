@@ -46,6 +46,12 @@ def make_agent(method_name, seeds, config, info):
         SourceModel(s, baselines.source_path(s, config['sources_dir']),
                     info.state_names, info.action_names)
         for s in source_list(config)]
+  recorded = config.get('source_sha256') or {}
+  for model in kwargs.get('sources', ()):
+    if model.source_id in recorded and model.sha256 != recorded[
+        model.source_id]:
+      raise ValueError(f'Source model {model.path} changed since the sweep '
+                       'started (SHA-256 differs from config.json).')
   options = dict(config.get(method.options_key) or {}) if (
       method.options_key) else {}
   if agents.core.accepts(factory, 'options'):
@@ -137,6 +143,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'lengths': log.lengths.tolist(),
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
+      'protocol': config.get('protocol'),
       'sources': source_list(config),
       'source_sha256': config.get('source_sha256', {}),
       'command': config.get('command'),

@@ -91,17 +91,18 @@ def selection_shares(records, sources, episodes):
           for i, src in enumerate(sources)}
 
 
-def build_results(groups, label=None, time_limit=None):
+def build_results(groups, time_limit=None, protocol=None):
   """The `results` entries of report.json, one per (target, method)."""
   results = []
   for (target, method), g in sorted(groups.items()):
     final = np.array_split(g['success'], NUM_PHASES, axis=1)[-1].mean(1)
     entry = {
         'target': target,
-        'method': method if label is None else f'{method} [{label}]',
+        'method': method,
         'num_seeds': len(g['seeds']),
         'episodes': g['episodes'],
         'time_limit': time_limit,
+        'protocol': protocol,
         'env_steps': int(g['env_steps']),
         'phases': {'reward': phase_means(g['returns']),
                    'success': phase_means(g['success'])},
@@ -140,7 +141,8 @@ def _load_input(path):
       curves.setdefault(target, {})[method] = (g['returns'], g['success'])
       if selection_shares(g['records'], g['sources'], g['episodes']):
         selection[(target, method)] = _per_episode_selection(g)
-    results = build_results(groups, time_limit=config.get('time_limit'))
+    results = build_results(groups, time_limit=config.get('time_limit'),
+                            protocol=config.get('protocol', 'gae'))
     return config.get('name', path), results, curves, selection
   try:
     with open(path) as f:
@@ -157,9 +159,13 @@ def _labels(inputs, names):
     if len(names) != len(inputs):
       raise ValueError(f'--names gives {len(names)} names for {len(inputs)} '
                        'inputs.')
-    return list(names)
-  labels = [os.path.normpath(p) for p in inputs]
-  labels = [lbl[:-5] if lbl.endswith('.json') else lbl for lbl in labels]
+    labels = list(names)
+  else:
+    labels = [os.path.normpath(p) for p in inputs]
+    labels = [lbl[:-5] if lbl.endswith('.json') else lbl for lbl in labels]
+  if len(set(labels)) != len(labels):
+    raise ValueError(f'Inputs need distinct labels, got {labels}; give '
+                     '--names.')
   return labels
 
 
@@ -185,7 +191,8 @@ def verdicts(results, own_label, reference_labels):
     for mine in own:
       for ref in refs:
         for key, what in (('episodes', 'episode budget'),
-                          ('time_limit', 'time limit')):
+                          ('time_limit', 'time limit'),
+                          ('protocol', 'protocol')):
           if (mine.get(key) is not None and ref.get(key) is not None
               and mine[key] != ref[key]):
             raise ValueError(
@@ -205,6 +212,9 @@ def verdicts(results, own_label, reference_labels):
                      'reference': ref['method'], 'difference': diff,
                      'ci95': [lo, hi],
                      'verdict': stats.verdict(lo, hi, len(a), len(b))})
+  if not rows:
+    raise ValueError(f'{own_label} and {", ".join(sorted(reference_labels))} '
+                     'share no target; compare runs of the same targets.')
   return rows
 
 
@@ -214,7 +224,8 @@ VERDICT_METHOD = (
     'input minus the reference), with a 95% percentile bootstrap interval '
     '(2000 resamples, each drawing both methods\' runs with replacement, '
     'independently); "better" or "worse" where the interval excludes 0, '
-    'otherwise "no difference at N vs M runs".')
+    'otherwise "no difference at N vs M runs"; no verdict below 5 runs on '
+    'either side.')
 
 
 def _verdict_markdown(rows):
@@ -227,8 +238,84 @@ def _verdict_markdown(rows):
   return lines + ['', VERDICT_METHOD, '']
 
 
+PAPER_TABLES = os.path.join(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))), 'baselines', 'paper_tables.json')
+
+
+def paper_table(results, table):
+  """The paper's Table III or IV from our results, beside the paper's cells.
+
+  The paper averages each phase's reward and success over four tasks
+  (Table III: reacher3 and reacher4 with g and g'; Table IV: insert3 and
+  insert4); so does this, with equal weight per task, over the methods that
+  ran on all four.
+
+  Args:
+    results: `report.json` entries covering the table's four targets.
+    table: 'III' or 'IV'.
+
+  Returns:
+    {method: {'reward'|'success': {'ours', 'paper', 'diff'}: [5]}}, for the
+    methods the paper reports.
+
+  Raises:
+    ValueError: for an unknown table, or when no method ran on all four
+      targets (naming those missing).
+  """
+  with open(PAPER_TABLES) as f:
+    tables = json.load(f)['tables']
+  if table not in tables:
+    raise ValueError(f'Unknown paper table {table!r}; valid: '
+                     f'{", ".join(tables)}.')
+  spec = tables[table]
+  by_method = collections.defaultdict(dict)
+  for r in results:
+    if r['target'] in spec['targets']:
+      by_method[r['method'].split(' [')[0]][r['target']] = r
+  rows = {}
+  for method, paper in spec['rows'].items():
+    entries = by_method.get(method, {})
+    if len(entries) < len(spec['targets']):
+      continue
+    row = {}
+    for key in ('reward', 'success'):
+      ours = np.mean([entries[t]['phases'][key] for t in spec['targets']],
+                     axis=0)
+      row[key] = {'ours': ours.round(4).tolist(), 'paper': paper[key],
+                  'diff': (ours - np.asarray(paper[key])).round(4).tolist()}
+    rows[method] = row
+  if not rows:
+    found = sorted({r['target'] for r in results})
+    raise ValueError(f'Table {table} needs every method on '
+                     f'{", ".join(spec["targets"])}; the inputs hold '
+                     f'{", ".join(found) or "no runs"}.')
+  return rows
+
+
+def paper_table_markdown(rows, table):
+  """The table in the paper's format: ours (paper, difference) per cell."""
+  pct = ' | '.join(f'{p}%' for p in (20, 40, 60, 80, 100))
+  lines = [f'Table {table} (paper\'s layout; each cell: ours (paper, ours - '
+           'paper), averaged over the four tasks)', '',
+           f'| method | reward: {pct} | success: {pct} |',
+           '|---|' + '---:|' * 10]
+  for method, row in rows.items():
+    cells = []
+    for key, fmt in (('reward', '.1f'), ('success', '.2f')):
+      for o, p, d in zip(row[key]['ours'], row[key]['paper'],
+                         row[key]['diff'], strict=True):
+        cells.append(f'{o:{fmt}} ({p:{fmt}}, {d:+{fmt}})')
+    lines.append(f'| {method} | ' + ' | '.join(cells) + ' |')
+  return '\n'.join(lines) + '\n'
+
+
 def _markdown(experiment, results):
   lines = [f'# {experiment}', '']
+  protocols_used = sorted({str(r['protocol']) for r in results
+                           if r.get('protocol')})
+  if protocols_used:
+    lines += [f'Protocol: {", ".join(protocols_used)} (configs/protocols.py).',
+              '']
   by_target = collections.defaultdict(list)
   for r in results:
     by_target[r['target']].append(r)
@@ -450,6 +537,17 @@ def main(argv):
   if out is None:
     raise SystemExit('error: give --out when no input is a workdir.')
   try:
+    if flags.FLAGS.paper_table:
+      results = [r for path in inputs for r in _load_input(path)[1]]
+      text = paper_table_markdown(
+          paper_table(results, flags.FLAGS.paper_table),
+          flags.FLAGS.paper_table)
+      path = os.path.join(out, f'paper_table_{flags.FLAGS.paper_table}.md')
+      os.makedirs(out, exist_ok=True)
+      with atomic.atomic_open(path, 'w') as f:
+        f.write(text)
+      print(text + f'\n{path}')
+      return
     print(write_report(inputs, out, flags.FLAGS.names))
   except (ValueError, KeyError, OSError) as err:
     raise SystemExit(f'error: {err}') from None
@@ -460,4 +558,8 @@ if __name__ == '__main__':
                       'input that is a workdir).')
   flags.DEFINE_list('names', None, 'A label per input, in order (default: '
                     'the input paths).')
+  flags.DEFINE_enum('paper_table', None, ['III', 'IV'], "Print the paper's "
+                    'Table III (the inputs: reacher3 and reacher4) or IV '
+                    '(insert3 and insert4) from the inputs, beside the '
+                    "paper's values, into paper_table_<T>.md.")
   app.run(main)

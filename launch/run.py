@@ -62,6 +62,10 @@ def _unknown_key(err, argv):
     parent = path.rpartition('.')[0]
     message += f'; did you mean {parent + "." if parent else ""}' \
                f'{suggestion.group(1)}?'
+  if path.startswith('agent.'):
+    return message + (' (config.agent is empty until your config file '
+                      'declares its keys; see the README, "Plug in a '
+                      'transfer agent")')
   return message + ' (the config file lists the valid keys)'
 
 
@@ -73,6 +77,10 @@ def _parse_flags(argv):
     raise SystemExit(f'error: cannot load --config: {_one_line(err)}'
                      ) from None
   except flags.Error as err:
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    if any(line.startswith('Traceback') for line in lines):
+      # A config file's get_config raised: its last line says why.
+      raise SystemExit(f'error: cannot load --config: {lines[-1]}') from None
     raise SystemExit(f'error: {_one_line(err)}') from None
   except (AttributeError, KeyError) as err:
     # ml_collections' error for an unknown key in --config.KEY=VALUE.
@@ -101,7 +109,7 @@ def main(argv):
   print(f'report: {report}')
   print(f'plots: {os.path.join(os.path.dirname(report), "curves.png")}')
   if config.export_sources:
-    workdir = _WORKDIR.value or os.path.join('workdir', config.name)
+    workdir = _WORKDIR.value or sweep.default_workdir(config)
     print(f'sources: {sweep.export_dir(config, workdir)}')
 
 

@@ -75,8 +75,17 @@ def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
   return iqm(a) - iqm(b), float(lo), float(hi)
 
 
+MIN_RUNS = 5  # A bootstrap interval over fewer runs is too narrow to trust.
+
+
 def verdict(lo, hi, runs_a, runs_b) -> str:
-  """'better' / 'worse' where the interval excludes 0, else no difference."""
+  """'better' / 'worse' where the interval excludes 0, else no difference.
+
+  Below `MIN_RUNS` runs on either side there is no verdict: a percentile
+  bootstrap over 1 or 2 runs collapses to (nearly) a point.
+  """
+  if min(runs_a, runs_b) < MIN_RUNS:
+    return f'too few runs for a verdict ({runs_a} vs {runs_b}; need {MIN_RUNS})'
   if lo > 0:
     return 'better'
   if hi < 0:

@@ -35,6 +35,7 @@ from absl import logging
 import tqdm
 
 import baselines as baselines_lib
+from configs import protocols
 from hetero_suite import atomic
 from launch import experiment as experiment_lib
 from launch import jobs as jobs_lib
@@ -46,9 +47,41 @@ def _plain(config):
       config, 'to_json_best_effort') else dict(config)
 
 
+# Keys added since workdirs were first written, with the value a workdir
+# without them was made under: such a workdir resumes as before.
+_LEGACY = {'agent': {}, 'protocol': 'gae', 'ppo': {'bootstrap_truncation': True}}
+
+
 def _result_config(plain):
-  return {k: v for k, v in plain.items()
-          if k not in experiment_lib.EXECUTION_KEYS}
+  """The keys that change a run's numbers (source hashes apart)."""
+  out = {k: v for k, v in plain.items()
+         if k not in experiment_lib.EXECUTION_KEYS + ('source_sha256',)}
+  for key, value in _LEGACY.items():
+    if isinstance(value, dict):
+      out[key] = dict(value, **(out.get(key) or {}))
+    else:
+      out.setdefault(key, value)
+  return out
+
+
+def merge_source_sha256(workdir, stored, new):
+  """The union of the hashes; a source whose hash changed is refused.
+
+  Adding or dropping a transfer method (and so the sources it hashes) is
+  fine; a model that is not the one the workdir's runs were trained with is
+  not.
+
+  Raises:
+    ValueError: naming the changed sources.
+  """
+  stored = stored or {}
+  changed = sorted(s for s in set(stored) & set(new) if stored[s] != new[s])
+  if changed:
+    raise ValueError(
+        f'The source models changed since workdir {workdir!r} was made '
+        f'({", ".join(changed)}: SHA-256 differs); use another --workdir or '
+        'restore the models it was trained with.')
+  return dict(stored, **new)
 
 
 def prepare_workdir(workdir, plain):
@@ -74,17 +107,11 @@ def prepare_workdir(workdir, plain):
     old, new = _result_config(stored), _result_config(plain)
     if old != new:
       keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-      if keys == ['source_sha256']:
-        before, after = old.get(keys[0]) or {}, new.get(keys[0]) or {}
-        changed = sorted(s for s in set(before) | set(after)
-                         if before.get(s) != after.get(s))
-        raise ValueError(
-            f'The source models changed since workdir {workdir!r} was made '
-            f'({", ".join(changed)}: SHA-256 differs); use another --workdir '
-            'or restore the models it was trained with.')
       raise ValueError(
           f'Workdir {workdir!r} holds a different config (differs in: '
           f'{", ".join(keys)}); use another --workdir or the same config.')
+    plain = dict(plain, source_sha256=merge_source_sha256(
+        workdir, stored.get('source_sha256'), plain.get('source_sha256', {})))
   with atomic.atomic_open(path, 'w') as f:
     json.dump(plain, f, indent=1, sort_keys=True)
 
@@ -103,7 +130,11 @@ class WorkdirLock:
 
   def __enter__(self):
     # Opened without truncating: the holder's pid stays readable.
-    f = open(self.path, 'a+')  # pylint: disable=consider-using-with
+    try:
+      f = open(self.path, 'a+')  # pylint: disable=consider-using-with
+    except OSError as err:
+      raise ValueError(f'Workdir {os.path.dirname(self.path)!r} is not '
+                       f'writable: {err.strerror or err}.') from None
     try:
       fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -387,7 +418,12 @@ def check_export(experiment, workdir, overwrite):
     ValueError: naming the files and the flag that allows it.
   """
   out = export_dir(experiment.config, workdir)
-  if out is None or overwrite or _inside(out, workdir):
+  if out is None:
+    return
+  if 'ppo' not in [m.name for m in experiment.methods]:
+    raise ValueError('export_sources exports PPO runs, but methods has no '
+                     'ppo; add it or set --config.export_sources=False.')
+  if overwrite or _inside(out, workdir):
     return
   existing = [baselines_lib.source_path(t, out) for t in experiment.targets
               if os.path.exists(baselines_lib.source_path(t, out))]
@@ -396,6 +432,13 @@ def check_export(experiment, workdir, overwrite):
         f'Exporting sources would overwrite {", ".join(existing)}; pass '
         '--overwrite to replace them, or export elsewhere '
         '(--config.export_sources_to).')
+
+
+def default_workdir(config):
+  """`workdir/<name>`, or `workdir/<name>_<protocol>` off the default one."""
+  suffix = '' if config.protocol == protocols.DEFAULT else (
+      f'_{config.protocol}')
+  return os.path.join('workdir', config.name + suffix)
 
 
 def default_command(args=None):
@@ -431,7 +474,7 @@ def run(config, workdir=None, launcher='local', ray_address=None,
   experiment = experiment_lib.build(config)
   if launcher not in ('local', 'ray'):
     raise ValueError(f"Unknown launcher {launcher!r}; valid: local, ray.")
-  workdir = workdir or os.path.join('workdir', config.name)
+  workdir = workdir or default_workdir(config)
   plain = _plain(config)
   experiment_lib.check_agents(experiment, plain)
   check_export(experiment, workdir, overwrite)

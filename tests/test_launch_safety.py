@@ -183,10 +183,16 @@ def test_changed_sources_are_refused(tmp_path):
                      r'reacher2/G1: SHA-256 differs'):
     sweep.run(_tiny(methods='apgt_a0.5', sources_dir=str(sources),
                     num_seeds=3), workdir)
-  # PPO alone uses no sources: its runs do not depend on them.
-  sweep.run(_tiny(sources_dir=str(sources)), str(tmp_path / 'ppo'))
-  with open(tmp_path / 'ppo' / 'config.json') as f:
+  # PPO alone uses no sources: its runs do not depend on them; adding a
+  # transfer method later hashes them, and dropping it keeps the hashes.
+  ppo = str(tmp_path / 'ppo')
+  sweep.run(_tiny(sources_dir=str(sources)), ppo)
+  with open(os.path.join(ppo, 'config.json')) as f:
     assert json.load(f)['source_sha256'] == {}
+  sweep.run(_tiny(methods='ppo,apgt_a0.5', sources_dir=str(sources)), ppo)
+  sweep.run(_tiny(sources_dir=str(sources)), ppo)
+  with open(os.path.join(ppo, 'config.json')) as f:
+    assert len(json.load(f)['source_sha256']) == 4
 
 
 def test_ray_cluster_started_apart(tmp_path):

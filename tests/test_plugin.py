@@ -78,7 +78,7 @@ def test_readme_transfer_agent_through_the_launcher(tmp_path):
     assert set(np.round(shares.sum(0), 2)) <= {0.0, 1.0} and shares.sum()
   with open(workdir / 'config.json') as f:
     stored = json.load(f)
-  assert stored['agent'] == {'beta': 2.0, 'decay_updates': 40}
+  assert stored['agent'] == {'beta': 2.0, 'decay_updates': 10}
   assert len(stored['source_sha256']) == 4
   # Its own keys are part of the workdir's identity.
   proc = _launch(tmp_path, '--config=kick_config.py', '--config.agent.beta=1.0',
@@ -111,8 +111,8 @@ def test_readme_transfer_agent_through_the_launcher(tmp_path):
       for t in ('reacher3/g', 'reacher3/g_prime')}
   for v in rows:
     assert v['ci95'][0] <= v['difference'] <= v['ci95'][1]
-    assert v['verdict'] in ('better', 'worse') or v['verdict'].startswith(
-        'no difference at 2 vs 2 runs')
+    # Two runs a side: no verdict, whatever the interval.
+    assert v['verdict'] == ('too few runs for a verdict (2 vs 2; need 5)')
   text = (workdir / 'comparison.md').read_text()
   assert '## Verdict' in text and 'kickstart:Kickstart [mine]' in text
 
@@ -124,6 +124,11 @@ CALLS = []
 
 def plain_factory(task, seeds, config=None):
   CALLS.append(('plain', task.task_id))
+  return agents.make('ppo', task, seeds, config)
+
+
+def forwarding_factory(task, seeds, config=None, **kwargs):
+  CALLS.append(('forwarding', sorted(kwargs)))
   return agents.make('ppo', task, seeds, config)
 
 
@@ -143,9 +148,11 @@ def test_sources_and_options_are_passed_by_signature():
   calls = importlib.import_module('tests.test_plugin').CALLS
   calls.clear()
   jobs.make_agent('tests.test_plugin:plain_factory', (0,), config, info)
+  # **kwargs is no promise to take sources or options: none are passed.
+  jobs.make_agent('tests.test_plugin:forwarding_factory', (0,), config, info)
   config['agent'] = {'beta': 0.5}
   jobs.make_agent('tests.test_plugin:transfer_factory', (0,), config, info)
-  assert calls == [('plain', 'reacher3/g'),
+  assert calls == [('plain', 'reacher3/g'), ('forwarding', []),
                    ('transfer', [f'reacher2/G{k}' for k in range(1, 5)],
                     {'beta': 0.5})]
   # Options for an agent that takes none: an error, not silently dropped.
@@ -185,6 +192,7 @@ def test_iqm_difference_hand_worked():
   assert stats.iqm_difference([1.0] * 5, [0.0] * 5) == (1.0, 1.0, 1.0)
   assert stats.verdict(1.0, 1.0, 5, 5) == 'better'
   assert stats.verdict(-0.3, -0.1, 5, 5) == 'worse'
+  assert stats.verdict(0.1, 0.1, 1, 1).startswith('too few runs')
   assert stats.verdict(-0.1, 0.2, 20, 20) == 'no difference at 20 vs 20 runs'
   # Resampling is within each method: 8 runs of 0/1 against 8 runs of 0.5
   # give an interval around the 0 difference.
@@ -197,12 +205,18 @@ def test_verdicts_of_report_entries():
     return {'target': 't/g', 'method': f'{method} [{label}]', 'label': label,
             'episodes': episodes, 'time_limit': 2.0,
             'final_success': {'per_run': per_run}}
-  rows = report.verdicts([entry('a', 'x', [1.0] * 4),
-                          entry('b', 'ppo', [0.0] * 4),
-                          entry('b', 'apgt', [1.0] * 4)], 'a', {'b'})
+  rows = report.verdicts([entry('a', 'x', [1.0] * 5),
+                          entry('b', 'ppo', [0.0] * 5),
+                          entry('b', 'apgt', [1.0] * 5),
+                          entry('b', 'ptf', [1.0] * 4)], 'a', {'b'})
   assert [(v['reference'], v['difference'], v['verdict']) for v in rows] == [
       ('ppo [b]', 1.0, 'better'),
-      ('apgt [b]', 0.0, 'no difference at 4 vs 4 runs')]
+      ('apgt [b]', 0.0, 'no difference at 5 vs 5 runs'),
+      ('ptf [b]', 0.0, 'too few runs for a verdict (5 vs 4; need 5)')]
+  with pytest.raises(ValueError, match='share no target'):
+    report.verdicts([entry('a', 'x', [1.0] * 5),
+                     dict(entry('b', 'y', [1.0] * 5), target='u/g')],
+                    'a', {'b'})
   with pytest.raises(ValueError, match='episode budget 10 vs 20'):
     report.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
                     'a', {'b'})

@@ -183,3 +183,34 @@ def test_bad_config_keys():
     agents.PPOConfig.from_any({'lr': 1e-3})
   with pytest.raises(ValueError, match='num_minibatches'):
     agents.PPOConfig(num_envs=3, rollout_length=5, num_minibatches=4)
+
+
+@pytest.mark.parametrize('shape', [(2, 11), (11,), (1, 2, 11), (2, 2, 9)])
+def test_act_names_the_expected_shape(shape):
+  _, agent = _setup([0, 1], task='reacher3/g')
+  with pytest.raises(ValueError, match=r'\[R, B, obs_dim\] = \[2, B, 11\]'):
+    agent.act(np.zeros(shape))
+
+
+def test_time_limit_as_terminal_bootstraps_nothing():
+  # bootstrap_truncation=False (a reading of the paper): a truncated step's
+  # one-step advantage is r - V(s), as at a termination.
+  cfg = dict(SMALL, rollout_length=2, norm_obs=False, gae_lambda=0.0,
+             bootstrap_truncation=False)
+  venv, agent = _setup([1], config=cfg)
+  obs = venv.reset().reshape(1, 2, -1)
+  nan = np.full_like(obs, np.nan)
+  agent.act(obs)
+  agent.observe(_transition(agent, obs, -1.0, False, True, obs + 0.5,
+                            obs - 0.5))
+  agent.act(obs + 0.5)
+  agent.observe(_transition(agent, obs + 0.5, -1.0, False, False, obs, nan))
+  rollout = agent.rollout()
+  assert rollout.terminated[0].all() and not rollout.truncated.any()
+  adv, ret = agent.advantages(rollout)
+  np.testing.assert_allclose(adv[0], -1.0 - rollout.values[0], rtol=1e-6)
+  # The next step bootstraps as usual: A = r + gamma V(s') - V(s).
+  np.testing.assert_allclose(
+      adv[1], -1.0 + agent.config.gamma * agent.value(obs)
+      - rollout.values[1], rtol=1e-6)
+  np.testing.assert_allclose(ret, adv + rollout.values)

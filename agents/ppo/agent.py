@@ -56,9 +56,10 @@ class Rollout:
       episode, of the final observation where the episode was truncated, and
       to be ignored where it terminated (see `learning.td_errors`).
     rewards: [T, R, B].
-    terminated: [T, R, B] bool; the goal was reached: no bootstrap.
+    terminated: [T, R, B] bool; the goal was reached: no bootstrap (and the
+      time limit too, where `config.bootstrap_truncation` is False).
     truncated: [T, R, B] bool; the time limit: bootstrap from the final
-      observation.
+      observation (all False where `bootstrap_truncation` is False).
     raw_final_obs: the ended episode's last observation where `terminated |
       truncated`, NaN elsewhere [T, R, B, obs_dim].
     raw_next_obs: the observation after the rollout's last step [R, B,
@@ -217,7 +218,7 @@ class PPO(core.Agent):
         (truncated | transition.terminated)[..., None],
         transition.final_obs, np.nan)
     buf['final_values'][t] = 0.0
-    if truncated.any():
+    if truncated.any() and self.config.bootstrap_truncation:
       # Bootstrap a time-limit end from V of its final observation.
       final = np.where(truncated[..., None], transition.final_obs, 0.0)
       buf['final_values'][t] = np.where(truncated, self.value(final), 0.0)
@@ -242,11 +243,15 @@ class PPO(core.Agent):
     next_values[:-1] = buf['values'][1:]
     next_values[-1] = self.value(self._last_next_obs)
     next_values = np.where(buf['truncated'], buf['final_values'], next_values)
+    terminated, truncated = buf['terminated'], buf['truncated']
+    if not self.config.bootstrap_truncation:
+      # The time limit counts as terminal: nothing is bootstrapped there.
+      terminated, truncated = terminated | truncated, np.zeros_like(truncated)
     return Rollout(
         raw_obs=buf['raw_obs'], obs=buf['obs'], actions=buf['actions'],
         log_prob=buf['log_prob'], values=buf['values'],
         next_values=next_values, rewards=buf['rewards'],
-        terminated=buf['terminated'], truncated=buf['truncated'],
+        terminated=terminated, truncated=truncated,
         raw_final_obs=buf['raw_final_obs'],
         raw_next_obs=self._last_next_obs)
 

@@ -27,6 +27,10 @@ class PPOConfig:
     init_log_std: initial log standard deviation of the policy.
     norm_obs: normalise observations with running statistics.
     norm_adv: standardise advantages per minibatch.
+    bootstrap_truncation: bootstrap a time-limit end from V of the final
+      observation (True), or count the time limit as terminal (False; one
+      reading of the paper's "the RL process ... will terminate when its
+      moving steps exceed a fixed number").
   """
 
   num_envs: int = 8
@@ -46,6 +50,7 @@ class PPOConfig:
   init_log_std: float = 0.0
   norm_obs: bool = True
   norm_adv: bool = True
+  bootstrap_truncation: bool = True
 
   def __post_init__(self):
     for name in ('num_envs', 'rollout_length', 'update_epochs',

@@ -177,8 +177,9 @@ class PTF(PPO):
       np.add.at(self._choices[r], choice, 1)
 
   def act(self, obs, deterministic=False):
+    obs = self.check_obs(obs)
     if not deterministic:
-      self._choose(np.asarray(obs), self.running < 0)
+      self._choose(obs, self.running < 0)
       self._running_at_act = self.running.copy()
     return super().act(obs, deterministic)
 
