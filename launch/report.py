@@ -105,7 +105,12 @@ def build_results(groups, time_limit=None, protocol=None):
         'protocol': protocol,
         'env_steps': int(g['env_steps']),
         'phases': {'reward': phase_means(g['returns']),
-                   'success': phase_means(g['success'])},
+                   'success': phase_means(g['success']),
+                   # Each run's mean success in each phase, [runs][5].
+                   'success_per_run': np.stack([
+                       p.mean(1) for p in np.array_split(
+                           g['success'], NUM_PHASES, axis=1)], 1
+                   ).round(6).tolist()},
         'final_success': {
             'iqm': stats.iqm(final),
             'ci95': list(stats.stratified_bootstrap_ci(final)),
@@ -118,7 +123,7 @@ def build_results(groups, time_limit=None, protocol=None):
   return results
 
 
-def _load_input(path):
+def load_input(path):
   """(experiment name, results, curves, selection) of one input.
 
   Raises:
@@ -442,7 +447,7 @@ def write_report(inputs, out_dir, names=None):
   labels = _labels(inputs, names) if compare else [None]
   experiments, results, curves, selection = [], [], {}, {}
   for path, label in zip(inputs, labels, strict=True):
-    name, entries, input_curves, input_selection = _load_input(path)
+    name, entries, input_curves, input_selection = load_input(path)
     experiments.append(name)
 
     def shown(method, label=label):
@@ -538,7 +543,7 @@ def main(argv):
     raise SystemExit('error: give --out when no input is a workdir.')
   try:
     if flags.FLAGS.paper_table:
-      results = [r for path in inputs for r in _load_input(path)[1]]
+      results = [r for path in inputs for r in load_input(path)[1]]
       text = paper_table_markdown(
           paper_table(results, flags.FLAGS.paper_table),
           flags.FLAGS.paper_table)

@@ -75,6 +75,42 @@ def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
   return iqm(a) - iqm(b), float(lo), float(hi)
 
 
+def stratified_mean_diff(a_by_task, b_by_task, reps=2000, confidence=0.95,
+                         seed=0):
+  """Task-averaged mean of a minus that of b, with a stratified bootstrap.
+
+  As the paper's tables: each task's value is the mean over its runs, and
+  the tasks are averaged with equal weight. Every resample draws each
+  method's runs with replacement within each task, independently.
+
+  Args:
+    a_by_task, b_by_task: one [runs] array per task, in the same task order.
+
+  Returns:
+    (difference, lo, hi).
+  """
+  if len(a_by_task) != len(b_by_task) or not len(a_by_task):
+    raise ValueError(f'Need the same tasks for both, got {len(a_by_task)} '
+                     f'and {len(b_by_task)}.')
+  rng = np.random.default_rng(seed)
+
+  def resampled_means(groups):
+    means = []
+    for runs in groups:
+      runs = np.asarray(runs, dtype=np.float64)
+      if not len(runs):
+        raise ValueError('A task has no runs.')
+      means.append(runs[rng.integers(0, len(runs), (reps, len(runs)))].mean(1))
+    return np.mean(means, axis=0)
+
+  point = (np.mean([np.mean(a) for a in a_by_task])
+           - np.mean([np.mean(b) for b in b_by_task]))
+  diffs = resampled_means(a_by_task) - resampled_means(b_by_task)
+  alpha = (1 - confidence) / 2
+  lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
+  return float(point), float(lo), float(hi)
+
+
 MIN_RUNS = 5  # A bootstrap interval over fewer runs is too narrow to trust.
 
 
