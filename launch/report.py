@@ -174,12 +174,20 @@ def _labels(inputs, names):
   return labels
 
 
-def verdicts(results, own_label, reference_labels):
+def _phase_scores(entry, phase):
+  """Per-run success in `phase` (0-4); None for a report without them."""
+  if phase == NUM_PHASES - 1 and 'per_run' in entry['final_success']:
+    return entry['final_success']['per_run']
+  per_run = entry['phases'].get('success_per_run')
+  return None if per_run is None else [run[phase] for run in per_run]
+
+
+def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
   """The first input's methods against every reference method, per target.
 
-  The difference of final-phase success IQMs, own minus reference, with a
-  95% bootstrap interval (`stats.iqm_difference`) and a word
-  (`stats.verdict`).
+  The difference of success IQMs in `phase` (0-4; default the final one),
+  own minus reference, with a 95% bootstrap interval
+  (`stats.iqm_difference`) and a word (`stats.verdict`).
 
   Raises:
     ValueError: where a reference lacks per-run scores, or was run with
@@ -204,16 +212,15 @@ def verdicts(results, own_label, reference_labels):
                 f'cannot compare {mine["method"]} with {ref["method"]} on '
                 f'{target}: {what} {mine[key]} vs {ref[key]}; compare runs '
                 'made with the same settings.')
-        if 'per_run' not in ref['final_success'] or (
-            'per_run' not in mine['final_success']):
+        a, b = _phase_scores(mine, phase), _phase_scores(ref, phase)
+        if a is None or b is None:
           raise ValueError(
               f'{ref["method"]} on {target} has no per-run scores (a report '
               'of an older version); regenerate it with python -m '
               'launch.report.')
-        a, b = mine['final_success']['per_run'], ref['final_success'][
-            'per_run']
         diff, lo, hi = stats.iqm_difference(a, b)
-        rows.append({'target': target, 'method': mine['method'],
+        rows.append({'target': target, 'phase': (phase + 1) * 20,
+                     'method': mine['method'],
                      'reference': ref['method'], 'difference': diff,
                      'ci95': [lo, hi],
                      'verdict': stats.verdict(lo, hi, len(a), len(b))})
@@ -224,9 +231,9 @@ def verdicts(results, own_label, reference_labels):
 
 
 VERDICT_METHOD = (
-    'Verdict: per target, the difference of final-phase success IQMs (each '
-    'run\'s mean success over the last fifth of its episodes; the first '
-    'input minus the reference), with a 95% percentile bootstrap interval '
+    'Verdict: per target, the difference of success IQMs in one phase (each '
+    'run\'s mean success over that fifth of its episodes, by default the '
+    'last, `--phase`; the first input minus the reference), with a 95% percentile bootstrap interval '
     '(2000 resamples, each drawing both methods\' runs with replacement, '
     'independently); "better" or "worse" where the interval excludes 0, '
     'otherwise "no difference at N vs M runs"; no verdict below 5 runs on '
@@ -234,7 +241,9 @@ VERDICT_METHOD = (
 
 
 def _verdict_markdown(rows):
-  lines = ['## Verdict', '', '| target | method | reference | difference '
+  phase = rows[0]['phase'] if rows else 100
+  lines = [f'## Verdict (success in the {phase}% phase)', '',
+           '| target | method | reference | difference '
            '[95% CI] | verdict |', '|---|---|---|---:|---|']
   for v in rows:
     lines.append(f'| {v["target"]} | {v["method"]} | {v["reference"]} | '
@@ -428,7 +437,7 @@ def _per_episode_selection(g):
   return g['sources'], counts / np.maximum(counts.sum(1, keepdims=True), 1)
 
 
-def write_report(inputs, out_dir, names=None):
+def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1):
   """Writes the report of one input, or the comparison of several.
 
   One input: report.md, report.json, curves.png (and selection.png). Several:
@@ -463,7 +472,7 @@ def write_report(inputs, out_dir, names=None):
   stem = 'comparison' if compare else 'report'
   data = {'experiment': experiment, 'results': results}
   if compare:
-    data['verdicts'] = verdicts(results, labels[0], set(labels[1:]))
+    data['verdicts'] = verdicts(results, labels[0], set(labels[1:]), phase)
   else:
     for r in results:
       r.pop('label')
@@ -541,6 +550,9 @@ def main(argv):
   out = flags.FLAGS.out or next((p for p in inputs if os.path.isdir(p)), None)
   if out is None:
     raise SystemExit('error: give --out when no input is a workdir.')
+  if flags.FLAGS.phase not in (20, 40, 60, 80, 100):
+    raise SystemExit(f'error: --phase must be 20, 40, 60, 80 or 100, got '
+                     f'{flags.FLAGS.phase}.')
   try:
     if flags.FLAGS.paper_table:
       results = [r for path in inputs for r in load_input(path)[1]]
@@ -553,7 +565,8 @@ def main(argv):
         f.write(text)
       print(text + f'\n{path}')
       return
-    print(write_report(inputs, out, flags.FLAGS.names))
+    print(write_report(inputs, out, flags.FLAGS.names,
+                       flags.FLAGS.phase // 20 - 1))
   except (ValueError, KeyError, OSError) as err:
     raise SystemExit(f'error: {err}') from None
 
@@ -563,6 +576,8 @@ if __name__ == '__main__':
                       'input that is a workdir).')
   flags.DEFINE_list('names', None, 'A label per input, in order (default: '
                     'the input paths).')
+  flags.DEFINE_integer('phase', 100, 'The phase the verdicts compare: 20, 40, '
+                       '60, 80 or 100 (% of training; default the final one).')
   flags.DEFINE_enum('paper_table', None, ['III', 'IV'], "Print the paper's "
                     'Table III (the inputs: reacher3 and reacher4) or IV '
                     '(insert3 and insert4) from the inputs, beside the '

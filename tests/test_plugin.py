@@ -114,7 +114,8 @@ def test_readme_transfer_agent_through_the_launcher(tmp_path):
     # Two runs a side: no verdict, whatever the interval.
     assert v['verdict'] == ('too few runs for a verdict (2 vs 2; need 5)')
   text = (workdir / 'comparison.md').read_text()
-  assert '## Verdict' in text and 'kickstart:Kickstart [mine]' in text
+  assert '## Verdict (success in the 100% phase)' in text
+  assert 'kickstart:Kickstart [mine]' in text
 
 
 # -- the contract -------------------------------------------------------------
@@ -213,6 +214,14 @@ def test_verdicts_of_report_entries():
       ('ppo [b]', 1.0, 'better'),
       ('apgt [b]', 0.0, 'no difference at 5 vs 5 runs'),
       ('ptf [b]', 0.0, 'too few runs for a verdict (5 vs 4; need 5)')]
+  # An earlier phase: the per-run phase scores (here 0 vs 1 in phase 1).
+  early = [dict(entry('a', 'x', [1.0] * 5),
+                phases={'success_per_run': [[0.0] * 5] * 5}),
+           dict(entry('b', 'ppo', [0.0] * 5),
+                phases={'success_per_run': [[1.0] * 5] * 5})]
+  (row,) = report.verdicts(early, 'a', {'b'}, phase=0)
+  assert (row['phase'], row['difference'], row['verdict']) == (20, -1.0,
+                                                               'worse')
   with pytest.raises(ValueError, match='share no target'):
     report.verdicts([entry('a', 'x', [1.0] * 5),
                      dict(entry('b', 'y', [1.0] * 5), target='u/g')],
