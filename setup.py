@@ -12,7 +12,10 @@ setuptools.setup(
                                                'agents', 'agents.*',
                                                'launch', 'launch.*']),
     package_data={'baselines': ['sources/*.pt', 'sources/*.json',
-                               'scores/*.json']},
+                               'sources/*/*.pt', 'sources/*/*.json',
+                               'scores/*.json', 'scores/*/*.json',
+                               'paper_tables.json', 'calibration/*',
+                               'diagnostics/*/*.json']},
     python_requires='>=3.10',
     install_requires=[
         'dm-control>=1.0.52',

@@ -28,7 +28,8 @@ def get_config(protocol=protocols.DEFAULT):
   config.targets = 'reacher3/g'  # Comma-separated target task ids.
   config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
   # Directory of the source models, one `<domain>_<task>.pt` per source;
-  # empty: the shipped models (baselines/sources of the installed package).
+  # empty: the shipped models of the protocol (baselines/sources/ for gae,
+  # baselines/sources/paper/ for paper, in the installed package).
   config.sources_dir = ''
   config.methods = PAPER_METHODS  # Comma-separated method names.
   config.num_seeds = 20  # Independent runs per method and target (paper: 20).

@@ -73,7 +73,8 @@ class Experiment:
     return tuple(range(c.seed_offset, c.seed_offset + c.num_seeds))
 
   def source_path(self, source_id: str) -> str:
-    return baselines.source_path(source_id, self.config.sources_dir)
+    return baselines.source_path(source_id, self.config.sources_dir,
+                                 self.config.protocol)
 
   def source_sha256(self) -> Dict[str, str]:
     """{source id: SHA-256 of its checkpoint}, if any method uses sources."""

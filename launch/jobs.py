@@ -43,7 +43,8 @@ def make_agent(method_name, seeds, config, info):
   kwargs = dict(method.kwargs)
   if agents.core.accepts(factory, 'sources'):
     kwargs['sources'] = [
-        SourceModel(s, baselines.source_path(s, config['sources_dir']),
+        SourceModel(s, baselines.source_path(s, config['sources_dir'],
+                                             config.get('protocol')),
                     info.state_names, info.action_names)
         for s in source_list(config)]
   recorded = config.get('source_sha256') or {}

@@ -30,6 +30,7 @@ from absl import app
 from absl import flags
 import numpy as np
 
+import baselines
 from hetero_suite import atomic
 from launch import stats
 
@@ -252,8 +253,7 @@ def _verdict_markdown(rows):
   return lines + ['', VERDICT_METHOD, '']
 
 
-PAPER_TABLES = os.path.join(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__))), 'baselines', 'paper_tables.json')
+PAPER_TABLES = baselines.PAPER_TABLES
 
 
 def paper_table(results, table):
