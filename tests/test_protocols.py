@@ -82,3 +82,15 @@ def test_paper_table_cli_from_reference_scores(tmp_path):
   assert '| ppo |' in text and '(0.71, ' in text
   assert len([line for line in text.splitlines() if line.startswith(
       '| ') and '(' in line]) == 6  # The paper's six methods.
+
+
+def test_each_protocol_has_its_shipped_sources():
+  import baselines  # pylint: disable=import-outside-toplevel
+  for protocol, sub in (('gae', ''), ('paper', 'paper')):
+    path = baselines.source_path('reacher2/G1', '', protocol)
+    assert path == os.path.join(baselines.SOURCES_DIR, sub, 'reacher2_G1.pt')
+    assert os.path.exists(path)
+  # An experiment under the paper protocol transfers from those.
+  config = insert4.get_config('paper')
+  assert experiment.build(config).source_path('reacher2/G4').endswith(
+      os.path.join('sources', 'paper', 'reacher2_G4.pt'))
