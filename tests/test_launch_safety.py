@@ -48,7 +48,11 @@ def _sha(path):
 
 
 def test_small_sources_run_leaves_shipped_models_alone(tmp_path):
-  shipped = sorted(os.listdir(baselines.SOURCES_DIR))
+  # Every shipped file, those of every protocol.
+  shipped = sorted(os.path.relpath(os.path.join(d, f), baselines.SOURCES_DIR)
+                   for d, _, files in os.walk(baselines.SOURCES_DIR)
+                   for f in files)
+  assert 'reacher2_G1.pt' in shipped and 'paper/reacher2_G1.pt' in shipped
   before = {f: _sha(os.path.join(baselines.SOURCES_DIR, f)) for f in shipped}
   workdir = tmp_path / 'wd'
   proc = _cli('--config=configs/sources.py', '--config.targets=reacher2/G1',
