@@ -14,6 +14,7 @@ import baselines
 import hetero_suite
 from agents import sources as sources_lib
 from configs import protocols
+from launch import jobs
 from launch import methods as methods_lib
 
 # Config keys that change no run's numbers: how runs are executed, and which
@@ -102,8 +103,6 @@ def check_agents(experiment: Experiment, plain_config) -> None:
   Raises:
     ValueError: naming the method, the target and what is wrong.
   """
-  # Imported here: launch.jobs imports this module's neighbours.
-  from launch import jobs  # pylint: disable=import-outside-toplevel
   seeds = experiment.seeds[:1]
   for target in experiment.targets:
     info = task_info(target)
