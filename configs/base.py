@@ -15,6 +15,9 @@ from configs import protocols
 # transfer weights alpha (eq. 13), and PTF.
 PAPER_METHODS = 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1,ptf'
 SOURCES = 'reacher2/G1,reacher2/G2,reacher2/G3,reacher2/G4'
+# The transfer ladder's extra sources (configs/ladder.py): smaller inserts
+# on the targets' own goals, so that a source that knows the wall exists.
+LADDER_SOURCES = 'insert3/g,insert3/g_prime,insert4/g,insert4/g_prime'
 
 
 def get_config(protocol=protocols.DEFAULT):
