@@ -8,6 +8,7 @@ source's own observation normaliser, so the source sees states the way it
 was trained.
 """
 
+import copy
 import hashlib
 
 import numpy as np
@@ -17,6 +18,18 @@ from agents import checkpoint
 from agents import networks
 from agents.normalizer import RunningNormalizer
 from hetero_suite import specs
+
+# A source dim whose running variance stayed below this never varied in the
+# source's training: the goal dims of a source trained on one fixed goal end
+# at about 2e-9, the residue of the normaliser's prior (var 1 at count 1e-4).
+CONSTANT_VAR = 1e-6
+# How a source sees target values of the dims it never saw vary:
+# - 'clip': through its own normaliser, as trained; any value but the one it
+#   saw lands on the +-10 clip (a g' target's goal seen by a G1 source);
+# - 'mean': at the value it saw (0 after normalisation), so it evaluates the
+#   target state as if the goal were its own, while the relative dims (the
+#   fingertip-to-goal vector) still carry the target's goal.
+CONSTANT_INPUTS = ('clip', 'mean')
 
 
 class SourceModel:
@@ -41,6 +54,10 @@ class SourceModel:
       for.
     critic, actor: the frozen networks, on normalised source states.
     log_std: the source policy's log std, [1, 1, A_S].
+    constant_dims: bool [D_S], the source dims that never varied in its
+      training (running variance below `CONSTANT_VAR`).
+    constant_inputs: how those dims see target values (`CONSTANT_INPUTS`);
+      'clip' as loaded, see `with_constant_inputs`.
   Methods:
     value(target_obs): V_S on target states.
     policy(target_obs): the source policy's mean and std on target states.
@@ -94,11 +111,28 @@ class SourceModel:
     self.obs_norm = RunningNormalizer(1, obs_dim)
     self.obs_norm.load_state_dict(
         {k: v[:1].numpy() for k, v in state['obs_norm'].items()})
+    self.constant_dims = self.obs_norm.var[0] < CONSTANT_VAR
+    self.constant_inputs = 'clip'
+
+  def with_constant_inputs(self, mode) -> 'SourceModel':
+    """A copy (sharing the frozen networks) that sees constant dims by `mode`.
+
+    Raises:
+      ValueError: for a mode not in `CONSTANT_INPUTS`.
+    """
+    if mode not in CONSTANT_INPUTS:
+      raise ValueError(f'Unknown source constant-inputs mode {mode!r}; '
+                       f'valid: {", ".join(CONSTANT_INPUTS)}.')
+    model = copy.copy(self)
+    model.constant_inputs = mode
+    return model
 
   def _inputs(self, target_obs):
     x = np.asarray(target_obs, dtype=np.float64)[..., self.state_index]
     if self._norm:
       x = self.obs_norm.normalize(x[None])[0]  # The source's own statistics.
+      if self.constant_inputs == 'mean' and self.constant_dims.any():
+        x[..., self.constant_dims] = 0.0  # The source's mean, normalised.
     shape = x.shape
     return torch.as_tensor(x.reshape(1, -1, shape[-1]),
                            dtype=torch.float32), shape[:-1]

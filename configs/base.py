@@ -24,9 +24,9 @@ def get_config(protocol=protocols.DEFAULT):
   """Returns the base config under `protocol` (see configs/protocols.py)."""
   config = ml_collections.ConfigDict()
   config.name = 'base'  # Experiment name; the default workdir's name.
-  # The protocol (configs/protocols.py): 'paper' (one-step TD advantages and
-  # critic targets, eqs. 7, 11, 12, 15), 'gae' (GAE(0.95), the reference
-  # scores' protocol) or 'custom'. Pick it with --config=<file>:<protocol>.
+  # The protocol (configs/protocols.py): 'paper' (the default: one-step TD
+  # advantages and critic targets, eqs. 7, 11, 12, 15), 'gae' (GAE(0.95),
+  # CleanRL's PPO) or 'custom'. Pick it with --config=<file>:<protocol>.
   config.protocol = protocols.DEFAULT
   config.targets = 'reacher3/g'  # Comma-separated target task ids.
   config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
@@ -55,6 +55,10 @@ def get_config(protocol=protocols.DEFAULT):
   config.apgt = ml_collections.ConfigDict({
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).
       'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
+      # How a source sees target values of dims it never saw vary (a fixed-
+      # goal source's goal dims): 'clip' (its normaliser, as trained) or
+      # 'mean' (at its own value); see agents/sources.py.
+      'source_constants': 'clip',
   })
   # PTF (Yang et al. 2020), defaults from the authors' code; see
   # agents/ptf/agent.py:PTFOptions for where each comes from.

@@ -21,7 +21,7 @@ PROTOCOLS = {
     'gae': {'ppo.gae_lambda': 0.95},
     'custom': {},
 }
-DEFAULT = 'gae'
+DEFAULT = 'paper'
 
 
 def _get(config, dotted):

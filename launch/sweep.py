@@ -49,7 +49,9 @@ def _plain(config):
 
 # Keys added since workdirs were first written, with the value a workdir
 # without them was made under: such a workdir resumes as before.
-_LEGACY = {'agent': {}, 'protocol': 'gae', 'ppo': {'bootstrap_truncation': True}}
+_LEGACY = {'agent': {}, 'protocol': 'gae',
+           'ppo': {'bootstrap_truncation': True},
+           'apgt': {'source_constants': 'clip'}}
 
 
 def _result_config(plain):

@@ -146,3 +146,50 @@ def test_source_dim_the_target_lacks_is_a_clear_error(tmp_path):
     _setup('apgt', [0], sources=[])
   with pytest.raises(ValueError, match=r"Unknown APGTOptions keys \['K'\]"):
     _setup('apgt', [0], sources=SOURCES, options={'K': 3})
+
+
+def _reacher3_gprime_source(task_id='reacher2/G1'):
+  from agents.sources import SourceModel  # pylint: disable=import-outside-toplevel
+  env = hetero_suite.load('reacher3', 'g_prime')
+  spec = hetero_suite.state_spec(env)
+  names = hetero_suite.action_spec(env).names
+  return env, spec, SourceModel(task_id, baselines.source_path(task_id),
+                                spec.names, names)
+
+
+def test_source_constant_dims_are_the_fixed_goal():
+  _, _, source = _reacher3_gprime_source()
+  constant = [n for n, c in zip(source.state_names, source.constant_dims,
+                                strict=True) if c]
+  # A G1 source saw one goal, and the planar arm's to_goal/z is always 0.
+  assert constant == ['goal/x', 'goal/y', 'to_goal/z']
+
+
+def test_source_constant_inputs_clip_vs_mean():
+  env, spec, source = _reacher3_gprime_source()
+  obs = spec.flatten(env.reset().observation)[None]
+  z_clip, _ = source._inputs(obs)  # pylint: disable=protected-access
+  mean = source.with_constant_inputs('mean')
+  z_mean, _ = mean._inputs(obs)  # pylint: disable=protected-access
+  goal = [source.state_names.index('goal/x'),
+          source.state_names.index('goal/y')]
+  # g' is 45 degrees from G1: as trained, both goal dims hit the clip.
+  np.testing.assert_array_equal(z_clip[0, 0, goal].abs().numpy(), [10, 10])
+  np.testing.assert_array_equal(z_mean[0, 0, goal].numpy(), [0, 0])
+  varying = ~source.constant_dims
+  np.testing.assert_array_equal(z_clip[0, 0, varying], z_mean[0, 0, varying])
+  assert source.constant_inputs == 'clip'  # The copy left it alone.
+  assert mean.critic is source.critic
+  with pytest.raises(ValueError, match="Unknown source constant-inputs mode "
+                     "'zero'; valid: clip, mean"):
+    source.with_constant_inputs('zero')
+
+
+def test_apgt_source_constants_option():
+  _, apgt = _setup('apgt', [0], sources=SOURCES[:1], alpha=0.5,
+                   options={'source_constants': 'mean'})
+  assert apgt.sources[0].constant_inputs == 'mean'
+  with pytest.raises(ValueError, match='source_constants must be one of '
+                     "clip, mean, got 'zero'"):
+    _setup('apgt', [0], sources=SOURCES[:1],
+           options={'source_constants': 'zero'})

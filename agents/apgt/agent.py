@@ -27,7 +27,7 @@ from agents import core
 from agents.apgt import selection
 from agents.apgt import transfer
 from agents.ppo import PPO
-from agents.sources import load_sources
+from agents import sources as sources_lib
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,11 +38,15 @@ class APGTOptions:
     alpha: transfer weight of eq. (13), in [0, 1].
     archive_size: K, the latest target states kept per run (Alg. 2).
     advantage: 'gae' or 'one_step' (see the module docstring).
+    source_constants: how a source sees the target's values of the dims it
+      never saw vary (`agents.sources.CONSTANT_INPUTS`): 'clip' (its own
+      normaliser, as trained) or 'mean' (at the value it was trained on).
   """
 
   alpha: float = 0.5
   archive_size: int = 1024
   advantage: str = 'gae'
+  source_constants: str = 'clip'
 
   def __post_init__(self):
     if not 0.0 <= self.alpha <= 1.0:
@@ -53,6 +57,10 @@ class APGTOptions:
     if self.advantage not in ('gae', 'one_step'):
       raise ValueError(f"advantage must be 'gae' or 'one_step', got "
                        f'{self.advantage!r}.')
+    if self.source_constants not in sources_lib.CONSTANT_INPUTS:
+      raise ValueError(f'source_constants must be one of '
+                       f'{", ".join(sources_lib.CONSTANT_INPUTS)}, got '
+                       f'{self.source_constants!r}.')
 
 
 class APGT(PPO):
@@ -79,7 +87,9 @@ class APGT(PPO):
     self.options = core.options_from(APGTOptions, options, alpha=alpha)
     if not sources:
       raise ValueError('APGT needs at least one source (source_id, path).')
-    self.sources = load_sources(sources, task)
+    self.sources = [
+        s.with_constant_inputs(self.options.source_constants)
+        for s in sources_lib.load_sources(sources, task)]
     self.archive = selection.Archive(self.num_seeds, task.obs_dim,
                                      self.options.archive_size)
     self._selection = None

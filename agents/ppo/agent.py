@@ -107,8 +107,11 @@ class PPO(core.Agent):
     self.critic = networks.BatchedMLP(self._generators, obs_dim, 1,
                                       cfg.hidden, cfg.num_layers,
                                       out_gain=1.0)
+    # foreach: one kernel per step for all parameters instead of ~10 small
+    # ops per tensor, with the same numbers as the per-tensor loop
+    # (tests/test_ppo.py); `fused=True` would round differently.
     self.optimizer = torch.optim.Adam(self.parameters(), lr=cfg.learning_rate,
-                                      eps=cfg.adam_eps)
+                                      eps=cfg.adam_eps, foreach=True)
     self.obs_norm = RunningNormalizer(num_seeds, obs_dim)
     self.frozen = np.zeros(num_seeds, dtype=bool)
     self.num_updates = np.zeros(num_seeds, dtype=np.int64)
@@ -312,9 +315,10 @@ class PPO(core.Agent):
     for _ in range(cfg.update_epochs):
       order = torch.stack([torch.randperm(n, generator=g)
                            for g in self._generators])
+      # One gather per epoch; each minibatch is then a slice of it.
+      shuffled = {k: v[seeds, order] for k, v in batch.items()}
       for start in range(0, n, mb_size):
-        idx = order[:, start:start + mb_size]
-        mb = {k: v[seeds, idx] for k, v in batch.items()}
+        mb = {k: v[:, start:start + mb_size] for k, v in shuffled.items()}
         mean = self.actor(mb['obs'])
         new_log_prob = learning.gaussian_log_prob(mean, self.log_std,
                                                   mb['actions'])
