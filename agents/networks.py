@@ -48,9 +48,12 @@ class BatchedMLP(nn.Module):
         for a, b, g in zip(dims[:-1], dims[1:], gains, strict=True))
 
   def forward(self, x):
-    for layer in self.layers[:-1]:
-      x = torch.relu(layer(x))
-    return self.layers[-1](x)
+    # The layers' products inline: the same ops as calling each layer, without
+    # a Module call per layer (a few microseconds each, on every act).
+    *hidden, last = self.layers
+    for layer in hidden:
+      x = torch.relu(torch.baddbmm(layer.bias, x, layer.weight))
+    return torch.baddbmm(last.bias, x, last.weight)
 
 
 def per_seed_grad_clip_(parameters, max_norm: float) -> torch.Tensor:

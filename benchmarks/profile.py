@@ -112,6 +112,13 @@ class _Capture:
     jobs_lib.make_agent = timed_make_agent
     jobs_lib.run_job = _timed('job', jobs_lib.run_job)
     loop.train = _timed('train', loop.train)
+    # The launcher's own parts.
+    sweep.experiment_lib.check_agents = _timed(
+        'launcher: agent checks', sweep.experiment_lib.check_agents)
+    sweep._write_result = _timed('launcher: record + checkpoint',  # pylint: disable=protected-access
+                                 sweep._write_result)  # pylint: disable=protected-access
+    sweep.report_lib.write_report = _timed('launcher: report',
+                                           sweep.report_lib.write_report)
 
 
 def bare_physics(venv, steps, seed=0):
@@ -123,7 +130,7 @@ def bare_physics(venv, steps, seed=0):
   controls = rng.uniform(-1, 1, (64, venv.num_envs, venv.act_dim))
   start = time.perf_counter()
   for t in range(steps):
-    for (m, d, ctrl), a in zip(views, controls[t % 64]):
+    for (m, d, ctrl), a in zip(views, controls[t % 64], strict=True):
       ctrl[:] = a
       mujoco.mj_step(m, d, n_sub)
   return time.perf_counter() - start
@@ -247,6 +254,10 @@ def main(argv):
   print(_row('training loop bookkeeping', loop_own, total))
   print(_row('launcher (checks, env/agent build, record, report)', launcher,
              total))
+  for name in sorted(k for k in t if k.startswith('launcher: ')):
+    print(_row(f'- {name[len("launcher: "):]}', t[name], total))
+  print(_row('- env and agent build, checkpoint bytes',
+             t['job'] - t['train'], total))
   print(_row('Python start-up and imports', startup, total))
   print(f'| total | {total:.2f} | 100% | | |')
   print(f'peak memory (max RSS of this process): {peak_mb:,.0f} MB')

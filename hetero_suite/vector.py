@@ -251,18 +251,23 @@ class VectorEnv:
     """
     n_sub_steps = self._n_sub_steps
     diverged = np.zeros(self.num_envs, dtype=bool)
-    for i, (m, d, ctrl, qpos, qvel, tip, warnings) in enumerate(self._views):
-      ctrl[:] = actions[i]
-      mujoco.mj_step(m, d, n_sub_steps)
-      mujoco.mj_kinematics(m, d)
+    # Locals, not attribute lookups, inside the loop over sub-envs.
+    mj_step, mj_kinematics = mujoco.mj_step, mujoco.mj_kinematics
+    no_warnings = self._no_warnings
+    all_qpos, all_qvel, all_tip = self._qpos, self._qvel, self._tip
+    for i, ((m, d, ctrl, qpos, qvel, tip, warnings), action) in enumerate(
+        zip(self._views, actions, strict=True)):
+      ctrl[:] = action
+      mj_step(m, d, n_sub_steps)
+      mj_kinematics(m, d)
       # Any MuJoCo warning is what dm_control calls a divergence. (Bytes
       # compare: a fifth of the cost of `ndarray.any()` on the hot path.)
-      if warnings.tobytes() != self._no_warnings:
+      if warnings.tobytes() != no_warnings:
         diverged[i] = True
       else:
-        self._qpos[i] = qpos
-        self._qvel[i] = qvel
-        self._tip[i] = tip
+        all_qpos[i] = qpos
+        all_qvel[i] = qvel
+        all_tip[i] = tip
     return diverged
 
   def sub_env(self, i):

@@ -124,8 +124,11 @@ class PTF(PPO):
                                 opts.option_hidden)
     self.option_target = copy.deepcopy(self.option_net)
     params = list(self.option_net.parameters())
-    self.q_optimizer = torch.optim.Adam(params, lr=opts.option_lr)
-    self.beta_optimizer = torch.optim.Adam(params, lr=opts.option_lr)
+    # foreach: as PPO's optimizer (the same numbers, fewer ops per step).
+    self.q_optimizer = torch.optim.Adam(params, lr=opts.option_lr,
+                                        foreach=True)
+    self.beta_optimizer = torch.optim.Adam(params, lr=opts.option_lr,
+                                           foreach=True)
     self._rngs = [np.random.default_rng(s + 1_000_003) for s in self.seeds]
     shape = (self.num_seeds, cfg.num_envs)
     self.running = np.full(shape, -1)                 # No option yet.
@@ -264,10 +267,10 @@ class PTF(PPO):
     idx = np.stack([rng.integers(self._mem_size, size=opts.option_batch)
                     for rng in self._rngs])
 
-    def take(key):
-      return torch.as_tensor(np.take_along_axis(
-          self._mem[key], idx.reshape(idx.shape + (1,) * (
-              self._mem[key].ndim - 2)), axis=1))
+    runs = np.arange(self.num_seeds)[:, None]
+
+    def take(key):  # Run r's rows idx[r] of its own memory.
+      return torch.as_tensor(self._mem[key][runs, idx])
 
     s, s2, r, done = take('s'), take('s2'), take('r'), take('done')
     agree = take('agree').float()
