@@ -7,8 +7,11 @@ driver writes both atomically, so a job is either recorded whole or redone
 on resume. Runs are deterministic given their seeds.
 """
 
+import functools
+import importlib.metadata
 import json
 import os
+import subprocess
 import tempfile
 import time
 
@@ -21,6 +24,26 @@ import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
 from launch import methods as methods_lib
+
+
+@functools.lru_cache(maxsize=1)
+def code_version():
+  """The code a run was trained with: the git commit of this checkout
+  (`+dirty` if tracked files differ from it), or the installed version."""
+  root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+  try:
+    commit = subprocess.run(['git', '-C', root, 'rev-parse', '--short=12',
+                             'HEAD'], capture_output=True, text=True,
+                            check=True, timeout=10).stdout.strip()
+    dirty = subprocess.run(['git', '-C', root, 'diff', '--quiet', 'HEAD',
+                            '--'], capture_output=True, check=False,
+                           timeout=10).returncode != 0
+    return commit + ('+dirty' if dirty else '')
+  except (OSError, subprocess.SubprocessError):
+    try:
+      return 'hetero-suite ' + importlib.metadata.version('hetero-suite')
+    except importlib.metadata.PackageNotFoundError:
+      return 'unknown'
 
 
 def source_list(config):
@@ -148,6 +171,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'sources': source_list(config),
       'source_sha256': config.get('source_sha256', {}),
       'command': config.get('command'),
+      'commit': code_version(),
       'wall_seconds': round(time.time() - start, 1),
   }
   return record, _checkpoint_bytes(agent)

@@ -119,6 +119,14 @@ def build_results(groups, time_limit=None, protocol=None):
         },
         'selection': selection_shares(g['records'], g['sources'],
                                       g['episodes']),
+        # Provenance: the jobs' own training time, and the code and command
+        # of their records.
+        'wall_seconds': round(sum(r.get('wall_seconds', 0.0)
+                                  for r in g['records']), 1),
+        'commits': sorted({r['commit'] for r in g['records']
+                           if r.get('commit')}),
+        'commands': sorted({r['command'] for r in g['records']
+                            if r.get('command')}),
     }
     results.append(entry)
   return results
@@ -437,6 +445,34 @@ def _per_episode_selection(g):
   return g['sources'], counts / np.maximum(counts.sum(1, keepdims=True), 1)
 
 
+def load_sweeps(path):
+  """The launches that trained a workdir's runs (`sweeps.jsonl`), or []."""
+  path = os.path.join(path, 'sweeps.jsonl')
+  if not os.path.isfile(path):
+    return []
+  with open(path) as f:
+    return [json.loads(line) for line in f if line.strip()]
+
+
+def _provenance_markdown(results, sweeps):
+  commits = sorted({c for r in results for c in r.get('commits', ())})
+  commands = sorted({c for r in results for c in r.get('commands', ())})
+  lines = []
+  if commits or commands:
+    lines += ['## Provenance', '']
+    lines += [f'- command: `{c}`' for c in commands]
+    if commits:
+      lines.append(f'- code: {", ".join(commits)}')
+    job_seconds = sum(r.get('wall_seconds', 0.0) for r in results)
+    lines.append(f'- training time of the jobs, summed: {job_seconds:,.0f} s')
+    for sw in sweeps:
+      lines.append(f'- launch of {sw["started"]}: {sw["jobs"]} jobs '
+                   f'({sw["runs"]} runs) in {sw["seconds"]:,.0f} s wall, '
+                   f'{sw["launcher"]} launcher, code {sw["commit"]}')
+    lines.append('')
+  return '\n'.join(lines)
+
+
 def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1):
   """Writes the report of one input, or the comparison of several.
 
@@ -476,11 +512,14 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1):
   else:
     for r in results:
       r.pop('label')
+    data['sweeps'] = load_sweeps(inputs[0])
   os.makedirs(out_dir, exist_ok=True)
   with atomic.atomic_open(os.path.join(out_dir, stem + '.json'), 'w') as f:
     json.dump(data, f, indent=1)
   md_path = os.path.join(out_dir, stem + '.md')
   text = _markdown(experiment, results)
+  if not compare:
+    text += _provenance_markdown(results, data['sweeps'])
   if compare:
     text += '\n'.join(_verdict_markdown(data['verdicts']))
   prefix = 'comparison_' if compare else ''

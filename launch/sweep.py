@@ -36,9 +36,11 @@ import tqdm
 
 import baselines as baselines_lib
 from configs import protocols
+import hetero_suite
 from hetero_suite import atomic
 from launch import experiment as experiment_lib
 from launch import jobs as jobs_lib
+from launch import methods as methods_lib
 from launch import report as report_lib
 
 
@@ -271,8 +273,30 @@ def _worker_run_job(job, plain, metrics_path):
   return jobs_lib.run_job(job, plain, metrics_path, _WORKER_QUEUE, 1)
 
 
+# Relative cost per env step of the paper's agents (measured from the
+# reference sweeps' job times: PTF's option learning and source policies
+# make it about 1.7x PPO; APGT's source critics about 1.1x).
+_AGENT_COST = {'ptf': 1.7, 'apgt': 1.1}
+
+
+def estimated_cost(job):
+  """A rough relative cost of `job`, to start the longest jobs first.
+
+  Runs x links (the physics and the episodes' lengths grow with the arm),
+  more for the insert's wall contacts and for the costlier agents. Only the
+  order of the jobs depends on it, never a result.
+  """
+  domain, n_links = hetero_suite.parse_domain(job.target.split('/')[0])
+  agent = methods_lib.parse(job.method).agent
+  return (len(job.seeds) * (1 + 0.25 * n_links)
+          * (1.5 if domain == 'insert' else 1.0) * _AGENT_COST.get(agent, 1.0))
+
+
 def _run_local(experiment, workdir, jobs, plain, progress):
   workers = min(experiment.config.num_workers, len(jobs))
+  # Longest first (LPT scheduling): a long job started last would leave the
+  # other workers idle at the end of the sweep.
+  jobs = sorted(jobs, key=estimated_cost, reverse=True)
   if workers == 1:  # In this process: no start-up cost, easy to debug.
     for job in jobs:
       record, checkpoint = _result(job, lambda job=job: jobs_lib.run_job(
@@ -387,7 +411,8 @@ def connect_ray(num_workers, ray_address=None):
 def _run_ray(workdir, jobs, plain, progress):
   ray = _import_ray()
   remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
-  refs = {remote.remote(job, plain, None, None, 1): job for job in jobs}
+  refs = {remote.remote(job, plain, None, None, 1): job
+          for job in sorted(jobs, key=estimated_cost, reverse=True)}
   pending = list(refs)
   while pending:
     finished, pending = ray.wait(pending, num_returns=1)
@@ -523,4 +548,16 @@ def _train(experiment, workdir, plain, launcher):
         _run_ray(workdir, jobs, plain, progress)
     finally:
       progress.close()
-  logging.info('Sweep done in %.0f s.', time.time() - start)
+  seconds = time.time() - start
+  logging.info('Sweep done in %.0f s.', seconds)
+  if jobs:
+    # One line per launch that trained anything: the wall time of a sweep
+    # (its jobs' own times are in their records), for the report.
+    line = {'started': time.strftime('%Y-%m-%dT%H:%M:%S',
+                                     time.localtime(start)),
+            'seconds': round(seconds, 1), 'jobs': len(jobs),
+            'runs': sum(len(j.seeds) for j in jobs),
+            'launcher': launcher, 'command': plain.get('command'),
+            'commit': jobs_lib.code_version()}
+    with open(os.path.join(workdir, 'sweeps.jsonl'), 'a') as f:
+      f.write(json.dumps(line) + '\n')

@@ -40,6 +40,21 @@ def _report(workdir):
     return json.load(f)
 
 
+# What differs between two launches that trained the same runs: when and how
+# long they ran.
+PROVENANCE = ('wall_seconds', 'commits', 'commands')
+
+
+def _scores(workdir):
+  """A workdir's report without its provenance: the numbers runs gave."""
+  report = _report(workdir)
+  report.pop('sweeps')
+  for r in report['results']:
+    for key in PROVENANCE:
+      r.pop(key)
+  return report
+
+
 def test_cli_smoke_run_writes_the_report(tmp_path):
   workdir = str(tmp_path / 'wd')
   proc = _cli('--config=configs/reacher3.py', '--config.num_seeds=2',
@@ -67,6 +82,12 @@ def test_cli_smoke_run_writes_the_report(tmp_path):
   lo, hi = result['final_success']['ci95']
   assert lo <= result['final_success']['iqm'] <= hi
   assert result['env_steps'] > 0 and result['selection'] is None
+  # Provenance: the code, the command and the launch that made the runs.
+  assert result['commits'] and result['commits'][0][:7].isalnum()
+  assert 'launch.run' in result['commands'][0] and result['wall_seconds'] > 0
+  (launch,) = report['sweeps']
+  assert launch['jobs'] == 3 and launch['runs'] == 6 and launch['seconds'] > 0
+  assert '## Provenance' in open(os.path.join(workdir, 'report.md')).read()
   for name in ('report.md', 'curves.png', 'selection.png', 'config.json'):
     assert os.path.getsize(os.path.join(workdir, name)) > 0
   # Three (target, method) pairs for two workers: one job each.
@@ -91,7 +112,7 @@ def test_resume_redoes_only_unfinished_runs(tmp_path):
   assert len(sweep.pending_jobs(experiment.build(_tiny()), partial)) == 1
   sweep.run(_tiny(), partial)
   assert os.path.getmtime(os.path.join(partial, 'runs', runs[1])) == before
-  assert _report(partial) == _report(full)
+  assert _scores(partial) == _scores(full)
   # Splitting the runs differently (an execution setting) changes nothing.
   split = str(tmp_path / 'split')
   sweep.run(_tiny(seeds_per_job=1), split)
@@ -188,4 +209,42 @@ def test_ray_launcher_matches_local(tmp_path):
   sweep.run(_tiny(num_workers=2), local)
   on_ray = str(tmp_path / 'ray')
   sweep.run(_tiny(num_workers=2), on_ray, launcher='ray')
-  assert _report(on_ray) == _report(local)
+  assert _scores(on_ray) == _scores(local)
+
+
+def test_longest_jobs_start_first():
+  jobs = [experiment.Job(t, m, tuple(range(n)))
+          for t, m, n in (('reacher3/g', 'ppo', 20), ('insert4/g', 'ptf', 20),
+                          ('insert4/g', 'ppo', 20), ('insert4/g', 'ppo', 5),
+                          ('insert8/g', 'apgt_a0.5', 20))]
+  order = sorted(jobs, key=sweep.estimated_cost, reverse=True)
+  assert [(j.target, j.method, len(j.seeds)) for j in order] == [
+      ('insert4/g', 'ptf', 20), ('insert8/g', 'apgt_a0.5', 20),
+      ('insert4/g', 'ppo', 20), ('reacher3/g', 'ppo', 20),
+      ('insert4/g', 'ppo', 5)]
+
+
+def test_evaluate_cli(tmp_path):
+  workdir = str(tmp_path / 'wd')
+  sweep.run(_tiny(methods='ppo,apgt_a0.5'), workdir)
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.evaluate', workdir, '--episodes=10'],
+      capture_output=True, text=True, cwd=ROOT, check=False,
+      env=dict(os.environ, MUJOCO_GL='egl'))
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  with open(os.path.join(workdir, 'evaluation.json')) as f:
+    rows = json.load(f)['results']
+  assert [(r['target'], r['method']) for r in rows] == [
+      ('reacher3/g', 'apgt_a0.5'), ('reacher3/g', 'ppo'),
+      ('reacher3/g_prime', 'apgt_a0.5'), ('reacher3/g_prime', 'ppo')]
+  for r in rows:
+    assert r['seeds'] == [0, 1] and len(r['success']) == 2
+    assert all(0 <= s <= 1 for s in r['success'])
+    assert r['ci95'][0] <= r['iqm'] <= r['ci95'][1]
+  assert '| reacher3/g | ppo | 2 |' in proc.stdout
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.evaluate', str(tmp_path)],
+      capture_output=True, text=True, cwd=ROOT, check=False,
+      env=dict(os.environ, MUJOCO_GL='egl'))
+  assert proc.returncode != 0 and 'Traceback' not in proc.stderr
+  assert 'holds no checkpoints' in proc.stderr

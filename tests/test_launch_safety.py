@@ -15,7 +15,7 @@ import pytest
 import baselines
 from launch import report
 from launch import sweep
-from tests.test_launch import ROOT, _cli, _report, _tiny
+from tests.test_launch import ROOT, _cli, _report, _scores, _tiny
 
 
 def _children(pid):
@@ -225,7 +225,7 @@ def test_ray_cluster_started_apart(tmp_path):
     local = tmp_path / 'local'
     proc = _cli(*args, f'--workdir={local}')
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert _report(str(on_cluster)) == _report(str(local))
+    assert _scores(str(on_cluster)) == _scores(str(local))
   finally:
     subprocess.run(['ray', 'stop', '--force'], capture_output=True,
                    check=False)
@@ -242,7 +242,7 @@ def test_ray_cluster_started_apart(tmp_path):
   own = tmp_path / 'own'
   proc = _cli(*args, '--launcher=ray', f'--workdir={own}')
   assert proc.returncode == 0, proc.stderr[-3000:]
-  assert _report(str(own)) == _report(str(local))
+  assert _scores(str(own)) == _scores(str(local))
 
 
 def test_report_json_keeps_per_run_scores(tmp_path):

@@ -88,7 +88,8 @@ def test_readme_transfer_agent_through_the_launcher(tmp_path):
   # Judged against the reference scores: another budget is refused...
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.report', str(workdir),
-       os.path.join(ROOT, 'baselines', 'scores', 'reacher3.json')],
+       os.path.join(ROOT, 'baselines', 'scores', 'paper_protocol',
+                    'reacher3.json')],
       capture_output=True, text=True, cwd=tmp_path, check=False)
   assert proc.returncode != 0 and 'Traceback' not in proc.stderr
   assert 'episode budget 6 vs 1000' in proc.stderr
