@@ -24,11 +24,15 @@ from hetero_suite import specs
 # at about 2e-9, the residue of the normaliser's prior (var 1 at count 1e-4).
 CONSTANT_VAR = 1e-6
 # How a source sees target values of the dims it never saw vary:
+# - 'mean' (the default): at the value it saw (0 after normalisation), so it
+#   evaluates the target state as if the goal were its own, while the
+#   relative dims (the fingertip-to-goal vector) still carry the target's
+#   goal;
 # - 'clip': through its own normaliser, as trained; any value but the one it
-#   saw lands on the +-10 clip (a g' target's goal seen by a G1 source);
-# - 'mean': at the value it saw (0 after normalisation), so it evaluates the
-#   target state as if the goal were its own, while the relative dims (the
-#   fingertip-to-goal vector) still carry the target's goal.
+#   saw lands on the +-10 clip (a g' target's goal seen by a G1 source), so
+#   V_S there is the critic far outside its data. The reference scores made
+#   before issue #12's fix used it; on the g' targets 'mean' is ahead by
+#   0.07-0.13 success at 40% of training (README, "Diagnostics").
 CONSTANT_INPUTS = ('clip', 'mean')
 
 
@@ -57,7 +61,7 @@ class SourceModel:
     constant_dims: bool [D_S], the source dims that never varied in its
       training (running variance below `CONSTANT_VAR`).
     constant_inputs: how those dims see target values (`CONSTANT_INPUTS`);
-      'clip' as loaded, see `with_constant_inputs`.
+      'mean' as loaded, see `with_constant_inputs`.
   Methods:
     value(target_obs): V_S on target states.
     policy(target_obs): the source policy's mean and std on target states.
@@ -112,7 +116,7 @@ class SourceModel:
     self.obs_norm.load_state_dict(
         {k: v[:1].numpy() for k, v in state['obs_norm'].items()})
     self.constant_dims = self.obs_norm.var[0] < CONSTANT_VAR
-    self.constant_inputs = 'clip'
+    self.constant_inputs = 'mean'
 
   def with_constant_inputs(self, mode) -> 'SourceModel':
     """A copy (sharing the frozen networks) that sees constant dims by `mode`.

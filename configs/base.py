@@ -56,9 +56,10 @@ def get_config(protocol=protocols.DEFAULT):
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).
       'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
       # How a source sees target values of dims it never saw vary (a fixed-
-      # goal source's goal dims): 'clip' (its normaliser, as trained) or
-      # 'mean' (at its own value); see agents/sources.py.
-      'source_constants': 'clip',
+      # goal source's goal dims): 'mean' (at its own value) or 'clip' (its
+      # normaliser, as trained: any other goal hits the +-10 clip); see
+      # agents/sources.py and the README's diagnostics.
+      'source_constants': 'mean',
   })
   # PTF (Yang et al. 2020), defaults from the authors' code; see
   # agents/ptf/agent.py:PTFOptions for where each comes from.

@@ -53,7 +53,8 @@ def _plain(config):
 # without them was made under: such a workdir resumes as before.
 _LEGACY = {'agent': {}, 'protocol': 'gae',
            'ppo': {'bootstrap_truncation': True},
-           'apgt': {'source_constants': 'clip'}}
+           'apgt': {'source_constants': 'clip'},
+           'ptf': {'source_constants': 'clip'}}
 
 
 def _result_config(plain):

@@ -104,3 +104,14 @@ def test_bad_options():
     _setup('ptf', [0], sources=SOURCES, options={'nope': 1})
   with pytest.raises(ValueError, match='at least one source'):
     _setup('ptf', [0], sources=[])
+  with pytest.raises(ValueError, match="source_constants must be one of "
+                     "clip, mean, got 'x'"):
+    _setup('ptf', [0], sources=SOURCES, options={'source_constants': 'x'})
+
+
+def test_source_constants_option():
+  _, ptf = _setup('ptf', [0], sources=SOURCES)
+  assert {s.constant_inputs for s in ptf.sources} == {'mean'}
+  _, ptf = _setup('ptf', [0], sources=SOURCES,
+                  options={'source_constants': 'clip'})
+  assert {s.constant_inputs for s in ptf.sources} == {'clip'}

@@ -39,14 +39,16 @@ class APGTOptions:
     archive_size: K, the latest target states kept per run (Alg. 2).
     advantage: 'gae' or 'one_step' (see the module docstring).
     source_constants: how a source sees the target's values of the dims it
-      never saw vary (`agents.sources.CONSTANT_INPUTS`): 'clip' (its own
-      normaliser, as trained) or 'mean' (at the value it was trained on).
+      never saw vary (`agents.sources.CONSTANT_INPUTS`): 'mean' (at the
+      value it was trained on; the default) or 'clip' (its own normaliser,
+      as trained, which puts another goal on the +-10 clip: the reference
+      scores before issue #12's fix).
   """
 
   alpha: float = 0.5
   archive_size: int = 1024
   advantage: str = 'gae'
-  source_constants: str = 'clip'
+  source_constants: str = 'mean'
 
   def __post_init__(self):
     if not 0.0 <= self.alpha <= 1.0:

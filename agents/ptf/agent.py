@@ -35,7 +35,7 @@ from agents import core
 from agents import networks
 from agents.ppo import PPO
 from agents.ptf import learning
-from agents.sources import load_sources
+from agents import sources as sources_lib
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +60,8 @@ class PTFOptions:
     xi: termination margin; None is the authors' adaptive margin.
     option_grad_clip: per-run gradient norm clip of the option network
       (authors clip each tensor to 0.2).
+    source_constants: how a source policy sees the target's values of the
+      dims it never saw vary (`agents.sources.CONSTANT_INPUTS`; as APGT's).
   """
 
   option_hidden: int = 20
@@ -75,6 +77,7 @@ class PTFOptions:
   c3: float = 5e-4
   xi: Optional[float] = None
   option_grad_clip: float = 0.2
+  source_constants: str = 'mean'
 
   def __post_init__(self):
     for name in ('option_hidden', 'option_batch', 'target_update_every',
@@ -84,6 +87,10 @@ class PTFOptions:
                          f'{getattr(self, name)!r}.')
     if self.c1 < 0 or self.c3 < 0:
       raise ValueError(f'c1 and c3 must be >= 0, got {self.c1}, {self.c3}.')
+    if self.source_constants not in sources_lib.CONSTANT_INPUTS:
+      raise ValueError(f'source_constants must be one of '
+                       f'{", ".join(sources_lib.CONSTANT_INPUTS)}, got '
+                       f'{self.source_constants!r}.')
 
 
 class OptionNet(torch.nn.Module):
@@ -110,7 +117,8 @@ class PTF(PPO):
     self.options = core.options_from(PTFOptions, options)
     if not sources:
       raise ValueError('PTF needs at least one source (source_id, path).')
-    self.sources = load_sources(sources, task)
+    self.sources = [s.with_constant_inputs(self.options.source_constants)
+                    for s in sources_lib.load_sources(sources, task)]
     action_index = self.sources[0].action_index
     if any(not np.array_equal(s.action_index, action_index)
            for s in self.sources):
