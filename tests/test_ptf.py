@@ -115,3 +115,35 @@ def test_source_constants_option():
   _, ptf = _setup('ptf', [0], sources=SOURCES,
                   options={'source_constants': 'clip'})
   assert {s.constant_inputs for s in ptf.sources} == {'clip'}
+
+
+def test_masked_cross_entropy_keeps_the_driven_dims():
+  p_mean, p_std = torch.tensor([0.3, -1.0, 9.0]), torch.tensor([0.5, 2.0, 1.0])
+  q_mean, q_log_std = torch.tensor([0.0, 0.5, 0.0]), torch.tensor([0.1, 0.2,
+                                                                   0.3])
+  mask = torch.tensor([1.0, 0.0, 1.0])
+  got = learning.gaussian_cross_entropy(p_mean, p_std, q_mean, q_log_std,
+                                        mask=mask)
+  keep = torch.tensor([0, 2])
+  expected = learning.gaussian_cross_entropy(p_mean[keep], p_std[keep],
+                                             q_mean[keep], q_log_std[keep])
+  assert got.item() == pytest.approx(expected.item(), rel=1e-6)
+
+
+def test_sources_of_different_arms_drive_their_own_dims():
+  # The ladder's mix: a reacher2 source drives motors 0-1 of an insert5,
+  # an insert3 source motors 0-2.
+  sources = [(t, baselines.source_path(t, protocol='paper'))
+             for t in ('reacher2/G1', 'insert3/g')]
+  venv = hetero_suite.VectorEnv.for_seeds('insert5', 'g', [0], 2)
+  info = agents.TaskInfo('insert5/g', venv.state_spec.names,
+                         venv.action_spec.names)
+  ptf = agents.make('ptf', info, [0], SMALL, sources=sources,
+                    options={'learning_starts': 10})
+  seen = []
+  loop.train(ptf, venv, 1, episodes=3, on_update=lambda m, d: seen.append(m))
+  assert (seen[-1]['losses/extra'] > 0).all()
+  mask = ptf._targets['src_mask']  # pylint: disable=protected-access
+  drives = {(1, 1, 0, 0, 0), (1, 1, 1, 0, 0)}
+  assert {tuple(m) for m in mask.reshape(-1, 5).astype(int)} <= drives
+  assert len({tuple(m) for m in mask.reshape(-1, 5).astype(int)}) == 2

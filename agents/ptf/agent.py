@@ -119,12 +119,18 @@ class PTF(PPO):
       raise ValueError('PTF needs at least one source (source_id, path).')
     self.sources = [s.with_constant_inputs(self.options.source_constants)
                     for s in sources_lib.load_sources(sources, task)]
-    action_index = self.sources[0].action_index
-    if any(not np.array_equal(s.action_index, action_index)
-           for s in self.sources):
-      raise ValueError('PTF here needs every source to drive the same target '
-                       'action dims.')
-    self.action_index = torch.as_tensor(action_index)
+    # Which target action dims each source drives: sources of other arms
+    # drive different subsets (a reacher2 two motors, an insert4 four), so
+    # the distillation target is kept in target dims with a mask.
+    self._source_dims = np.zeros((len(self.sources), task.act_dim))
+    for n, source in enumerate(self.sources):
+      self._source_dims[n, source.action_index] = 1.0
+    # Where every source drives the same dims, the loss indexes them (the
+    # numbers of the paper's study, whose reacher2 sources all drive
+    # motors 0 and 1); otherwise it masks each step's own dims.
+    first = self.sources[0].action_index
+    self._common_dims = torch.as_tensor(first) if all(
+        np.array_equal(s.action_index, first) for s in self.sources) else None
     opts, cfg = self.options, self.config
     gens = [torch.Generator().manual_seed(s + 1_000_003) for s in self.seeds]
     num_options = len(self.sources)
@@ -151,12 +157,12 @@ class PTF(PPO):
                  'done': np.zeros((self.num_seeds, cap), bool),
                  'agree': np.zeros((self.num_seeds, cap, num_options), bool)}
     self._mem_size, self._mem_pos = 0, 0
-    a_src = len(action_index)
-    tbr = (cfg.rollout_length,) + shape
-    # The running option's source policy at every step of the rollout: the
-    # distillation targets (`batch_extras`).
-    self._targets = {'src_mean': np.zeros(tbr + (a_src,)),
-                     'src_std': np.ones(tbr + (a_src,))}
+    tbr = (cfg.rollout_length,) + shape + (task.act_dim,)
+    # The running option's source policy at every step of the rollout, in
+    # target action dims, and which dims it drives: the distillation
+    # targets (`batch_extras`).
+    self._targets = {'src_mean': np.zeros(tbr), 'src_std': np.ones(tbr),
+                     'src_mask': np.zeros(tbr)}
 
   # -- options -----------------------------------------------------------------
 
@@ -203,18 +209,26 @@ class PTF(PPO):
     # distillation target of the PPO update (stored with the rollout).
     src_mean = np.zeros(self._targets['src_mean'].shape[1:])
     src_std = np.ones_like(src_mean)
+    src_mask = np.zeros_like(src_mean)
     agree = np.zeros(options.shape + (len(self.sources),), bool)
-    # The executed (clipped) actions, in the sources' action dims.
-    actions = np.asarray(transition.actions, dtype=np.float64)[
-        ..., self.action_index.numpy()]
+    # The executed (clipped) actions.
+    actions = np.asarray(transition.actions, dtype=np.float64)
     for n, source in enumerate(self.sources):
       mean, std = source.policy(obs)
-      agree[..., n] = learning.agrees(actions, mean, std) | (options == n)
+      dims = source.action_index
+      agree[..., n] = learning.agrees(actions[..., dims], mean, std) | (
+          options == n)
       rows = options == n
-      src_mean[rows] = mean[rows]
-      src_std[rows] = np.broadcast_to(std, mean.shape)[rows]
+      if rows.any():
+        for full, value in ((src_mean, mean[rows]),
+                            (src_std, np.broadcast_to(std, mean.shape)[rows])):
+          part = full[rows]
+          part[:, dims] = value
+          full[rows] = part
+        src_mask[rows] = self._source_dims[n]
     self._targets['src_mean'][t] = src_mean
     self._targets['src_std'][t] = src_std
+    self._targets['src_mask'][t] = src_mask
 
     ended = np.asarray(transition.terminated) | np.asarray(
         transition.truncated)
@@ -308,10 +322,15 @@ class PTF(PPO):
     """Per run: w(episode) * mean H(pi_source(.|s~), pi_theta(.|s))."""
     weight = torch.as_tensor(learning.distillation_weight(
         self.episodes, self.options.c1, self.options.c3), dtype=torch.float32)
-    mean = mb['mean'][..., self.action_index]
-    log_std = self.log_std[..., self.action_index]
-    ce = learning.gaussian_cross_entropy(mb['src_mean'], mb['src_std'], mean,
-                                         log_std)
+    if self._common_dims is not None:
+      d = self._common_dims
+      ce = learning.gaussian_cross_entropy(
+          mb['src_mean'][..., d], mb['src_std'][..., d], mb['mean'][..., d],
+          self.log_std[..., d])
+    else:  # Over the dims the running option's source drives (the mask).
+      ce = learning.gaussian_cross_entropy(mb['src_mean'], mb['src_std'],
+                                           mb['mean'], self.log_std,
+                                           mask=mb['src_mask'])
     return weight * ce.mean(-1)
 
   def update(self):

@@ -70,12 +70,16 @@ def agrees(action, mean, std):
   return np.all(np.abs(action - mean) <= std, axis=-1)
 
 
-def gaussian_cross_entropy(p_mean, p_std, q_mean, q_log_std):
+def gaussian_cross_entropy(p_mean, p_std, q_mean, q_log_std, mask=None):
   """H(p, q) = -E_p[log q] of diagonal Gaussians, summed over the last axis.
 
   Per dim: log sigma_q + (sigma_p^2 + (mu_p - mu_q)^2) / (2 sigma_q^2) +
-  log sqrt(2 pi).
+  log sqrt(2 pi). `mask` (0/1, the shape of the dims) keeps only the dims
+  where p is defined (a source drives only some of the target's motors).
   """
   q_var = torch.exp(2 * q_log_std)
-  return (q_log_std + (p_std ** 2 + (p_mean - q_mean) ** 2) / (2 * q_var)
-          + learning.LOG_SQRT_2PI).sum(-1)
+  per_dim = (q_log_std + (p_std ** 2 + (p_mean - q_mean) ** 2) / (2 * q_var)
+             + learning.LOG_SQRT_2PI)
+  if mask is not None:
+    per_dim = per_dim * mask
+  return per_dim.sum(-1)
