@@ -15,7 +15,9 @@ setuptools.setup(
                                'sources/*/*.pt', 'sources/*/*.json',
                                'scores/*.json', 'scores/*/*.json',
                                'paper_tables.json', 'calibration/*',
-                               'diagnostics/*/*.json']},
+                               'diagnostics/*/*.json',
+                               'diagnostics/*/*/*.json', 'ladder/*.md',
+                               'ladder/*/*']},
     python_requires='>=3.10',
     install_requires=[
         'dm-control>=1.0.52',

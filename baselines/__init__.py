@@ -1,15 +1,22 @@
 """Pretrained source models and reference scores of hetero-suite.
 
-- `sources/`: PPO source models of the paper's study (reacher2 G1-G4),
-  made by `python -m launch.run --config=configs/sources.py`, with their
-  measured success in `sources/sources.json`; `sources/paper/`: the same,
-  trained under the paper protocol (`configs/sources.py:paper`).
+- `sources/`: PPO source models, trained under the GAE protocol by
+  `python -m launch.run --config=configs/sources.py:gae`: the paper's
+  reacher2 G1-G4 and the transfer ladder's insert3 and insert4 on g and g',
+  with their measured success in `sources/sources.json`; `sources/paper/`:
+  the same, trained under the paper protocol (`configs/sources.py`, the
+  default).
 - `paper_tables.json`: the paper's Tables III and IV.
 - `calibration/`: the paper protocol's PPO calibration search.
-- `diagnostics/`: reports of the oracle and null source diagnostics.
-- `scores/`: reference `report.json`s of the paper's experiments, to put a
-  new agent's report beside (`python -m launch.report WORKDIR
-  baselines/scores/insert4.json`).
+- `diagnostics/`: reports of the diagnostics of the paper's claims (oracle,
+  null and wall-aware sources, the source-input fix, PTF's settings), and
+  in `*/clip_reference/` the reference scores made before that fix.
+- `ladder/`: the search behind the transfer ladder's targets and budget.
+- `scores/`: reference `report.json`s of the paper's experiments (GAE
+  protocol; `scores/paper_protocol/` for the paper protocol) and of the
+  ladder (`scores/ladder.json`), to put a new agent's report beside
+  (`python -m launch.report WORKDIR
+  baselines/scores/paper_protocol/insert4.json`).
 """
 
 import os

@@ -37,3 +37,29 @@ def test_ladder_sources_are_recorded():
     for task in ('insert3/g', 'insert3/g_prime', 'insert4/g',
                  'insert4/g_prime'):
       assert tasks[task]['eval_success'] >= 0.8
+
+
+def test_ladder_reference_scores_hold_the_hard_property():
+  with open(os.path.join(baselines.SCORES_DIR, 'ladder.json')) as f:
+    report = json.load(f)
+  rows = {(r['target'], r['method']): r for r in report['results']}
+  targets = ladder.get_config().targets.split(',')
+  for target in targets:
+    for method in ladder.get_config().methods.split(','):
+      row = rows[(target, method)]
+      assert row['num_seeds'] == 20 and row['episodes'] == 600
+      assert row['protocol'] == 'paper' and row['commits']
+    # Hard: PPO alone ends at most half-way at the ladder's budget.
+    assert rows[(target, 'ppo')]['final_success']['iqm'] <= 0.5
+  assert report['sweeps'][0]['jobs'] == 24
+
+
+def test_reference_scores_of_both_protocols_are_complete():
+  for sub, protocol in (('', 'gae'), ('paper_protocol', 'paper')):
+    for name in ('reacher3', 'reacher4', 'insert3', 'insert4'):
+      with open(os.path.join(baselines.SCORES_DIR, sub,
+                             name + '.json')) as f:
+        results = json.load(f)['results']
+      assert len(results) == 12  # Two targets, six methods.
+      assert {r['protocol'] for r in results} == {protocol}
+      assert {r['num_seeds'] for r in results} == {20}
