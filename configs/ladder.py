@@ -3,7 +3,8 @@
     python -m launch.run --config=configs/ladder.py
 
 A harder tier than the paper's (issue #13). On the paper's eight targets PPO
-ends at 0.68-1.00 success, which leaves a new agent little room. Here the
+ends at 0.59-0.94 success under the paper protocol (0.81-1.00 under GAE),
+which leaves a new agent little room. Here the
 targets are 5- and 6-link inserts on the paper's goals g and g'. The sources
 are heterogeneous in two ways: the paper's 2-link reachers G1-G4 (no wall,
 another arm) and 3- and 4-link inserts on the targets' own goals (the same
