@@ -3,6 +3,23 @@
 import numpy as np
 
 import hetero_suite
+from agents import checkpoint
+from agents import core
+from agents.ppo import PPO
+
+
+def load_policy(path):
+  """A checkpoint's runs as a PPO agent to act with, and its payload.
+
+  Every method here is PPO underneath (APGT and PTF change how PPO learns,
+  not what it acts with), so any job's checkpoint restores into a PPO.
+  """
+  payload = checkpoint.load(path)
+  info = core.TaskInfo(payload['task_id'], tuple(payload['state_names']),
+                       tuple(payload['action_names']))
+  agent = PPO(info, payload['seeds'], payload['config'])
+  agent.restore(path)
+  return agent, payload
 
 
 def evaluate(agent, task_id, episodes=100, envs_per_seed=10, seed=10_000,

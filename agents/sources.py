@@ -36,6 +36,13 @@ CONSTANT_VAR = 1e-6
 CONSTANT_INPUTS = ('clip', 'mean')
 
 
+def check_constant_inputs(mode, name='source_constants'):
+  """Raises ValueError unless `mode` is one of `CONSTANT_INPUTS`."""
+  if mode not in CONSTANT_INPUTS:
+    raise ValueError(f'{name} must be one of {", ".join(CONSTANT_INPUTS)}, '
+                     f'got {mode!r}.')
+
+
 class SourceModel:
   """A frozen source critic and policy, applied to target states.
 

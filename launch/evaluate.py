@@ -4,9 +4,9 @@
 
 Loads every job checkpoint of WORKDIR (`checkpoints/<job>.pt`) and runs each
 run's deterministic policy (the mean action) on fresh episodes of its
-target, seeded apart from training (`agents.evaluate`). Every method here is
-PPO underneath (APGT and PTF change how PPO learns, not what it acts with),
-so each checkpoint's actor is evaluated as a PPO's. Writes
+target, seeded apart from training and as long as the runs' own episodes
+(`agents.evaluate`); every job's checkpoint restores into a PPO
+(`agents.evaluate.load_policy`). Writes
 `WORKDIR/evaluation.json` and `evaluation.md`: per target and method, each
 run's success rate, their IQM and its 95% stratified-bootstrap interval.
 This is how the transfer ladder's learnability witness is measured
@@ -24,9 +24,8 @@ from absl import flags
 os.environ.setdefault('MUJOCO_GL', 'egl')
 
 # pylint: disable=wrong-import-position
-import agents  # noqa: E402
-from agents import checkpoint  # noqa: E402
 from agents.evaluate import evaluate  # noqa: E402
+from agents.evaluate import load_policy  # noqa: E402
 from hetero_suite import atomic  # noqa: E402
 from launch import stats  # noqa: E402
 # pylint: enable=wrong-import-position
@@ -47,6 +46,8 @@ def evaluate_workdir(workdir, episodes=100, methods=None):
   if not paths:
     raise ValueError(f'{workdir} holds no checkpoints (checkpoints/*.pt); '
                      'give a workdir that python -m launch.run trained.')
+  with open(os.path.join(workdir, 'config.json')) as f:
+    time_limit = json.load(f).get('time_limit')
   rows = {}
   for path in paths:
     with open(os.path.join(workdir, 'runs', os.path.basename(path)[:-3]
@@ -54,12 +55,10 @@ def evaluate_workdir(workdir, episodes=100, methods=None):
       record = json.load(f)
     if methods and record['method'] not in methods:
       continue
-    payload = checkpoint.load(path)
-    info = agents.TaskInfo(payload['task_id'], tuple(payload['state_names']),
-                           tuple(payload['action_names']))
-    agent = agents.make('ppo', info, payload['seeds'], payload['config'])
-    agent.restore(path)
-    success, _ = evaluate(agent, payload['task_id'], episodes=episodes)
+    agent, payload = load_policy(path)
+    # The episodes the runs were trained on (the task's own if unset).
+    success, _ = evaluate(agent, payload['task_id'], episodes=episodes,
+                          time_limit=time_limit)
     row = rows.setdefault((record['target'], record['method']),
                           {'seeds': [], 'success': []})
     row['seeds'] += list(payload['seeds'])

@@ -540,9 +540,7 @@ def export_sources(workdir, experiment, out_dir, command):
   `command` (the command line that trained them) goes into
   `out_dir/sources.json` with every model's measured success.
   """
-  import agents  # pylint: disable=import-outside-toplevel
-  from agents import checkpoint  # pylint: disable=import-outside-toplevel
-  from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
+  from agents.evaluate import evaluate, load_policy  # pylint: disable=import-outside-toplevel
   os.makedirs(out_dir, exist_ok=True)
   index_path = os.path.join(out_dir, 'sources.json')
   index = {}
@@ -553,11 +551,7 @@ def export_sources(workdir, experiment, out_dir, command):
     best = None
     for path in sorted(glob.glob(os.path.join(
         workdir, 'checkpoints', target.replace('/', '_') + '__ppo__*.pt'))):
-      payload = checkpoint.load(path)
-      info = agents.TaskInfo(target, tuple(payload['state_names']),
-                             tuple(payload['action_names']))
-      agent = agents.make('ppo', info, payload['seeds'], payload['config'])
-      agent.restore(path)
+      agent, _ = load_policy(path)
       success, returns = evaluate(agent, target,
                                   time_limit=experiment.config.time_limit)
       k = int(np.argmax(success + 1e-6 * returns))

@@ -295,9 +295,6 @@ def estimated_cost(job):
 
 def _run_local(experiment, workdir, jobs, plain, progress):
   workers = min(experiment.config.num_workers, len(jobs))
-  # Longest first (LPT scheduling): a long job started last would leave the
-  # other workers idle at the end of the sweep.
-  jobs = sorted(jobs, key=estimated_cost, reverse=True)
   if workers == 1:  # In this process: no start-up cost, easy to debug.
     for job in jobs:
       record, checkpoint = _result(job, lambda job=job: jobs_lib.run_job(
@@ -412,8 +409,7 @@ def connect_ray(num_workers, ray_address=None):
 def _run_ray(workdir, jobs, plain, progress):
   ray = _import_ray()
   remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
-  refs = {remote.remote(job, plain, None, None, 1): job
-          for job in sorted(jobs, key=estimated_cost, reverse=True)}
+  refs = {remote.remote(job, plain, None, None, 1): job for job in jobs}
   pending = list(refs)
   while pending:
     finished, pending = ray.wait(pending, num_returns=1)
@@ -534,7 +530,10 @@ def run(config, workdir=None, launcher='local', ray_address=None,
 def _train(experiment, workdir, plain, launcher):
   """Trains every run the workdir does not hold yet."""
   config = experiment.config
-  jobs = pending_jobs(experiment, workdir)
+  # Longest first (LPT scheduling), on either launcher: a long job started
+  # last would leave the other workers idle at the end of the sweep.
+  jobs = sorted(pending_jobs(experiment, workdir), key=estimated_cost,
+                reverse=True)
   done = len(experiment.seeds) * len(experiment.targets) * len(
       experiment.methods) - sum(len(j.seeds) for j in jobs)
   print(f'{config.name}: {len(jobs)} jobs to run, {done} runs already done, '

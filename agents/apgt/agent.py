@@ -59,10 +59,7 @@ class APGTOptions:
     if self.advantage not in ('gae', 'one_step'):
       raise ValueError(f"advantage must be 'gae' or 'one_step', got "
                        f'{self.advantage!r}.')
-    if self.source_constants not in sources_lib.CONSTANT_INPUTS:
-      raise ValueError(f'source_constants must be one of '
-                       f'{", ".join(sources_lib.CONSTANT_INPUTS)}, got '
-                       f'{self.source_constants!r}.')
+    sources_lib.check_constant_inputs(self.source_constants)
 
 
 class APGT(PPO):

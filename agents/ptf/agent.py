@@ -87,10 +87,7 @@ class PTFOptions:
                          f'{getattr(self, name)!r}.')
     if self.c1 < 0 or self.c3 < 0:
       raise ValueError(f'c1 and c3 must be >= 0, got {self.c1}, {self.c3}.')
-    if self.source_constants not in sources_lib.CONSTANT_INPUTS:
-      raise ValueError(f'source_constants must be one of '
-                       f'{", ".join(sources_lib.CONSTANT_INPUTS)}, got '
-                       f'{self.source_constants!r}.')
+    sources_lib.check_constant_inputs(self.source_constants)
 
 
 class OptionNet(torch.nn.Module):
@@ -119,15 +116,12 @@ class PTF(PPO):
       raise ValueError('PTF needs at least one source (source_id, path).')
     self.sources = [s.with_constant_inputs(self.options.source_constants)
                     for s in sources_lib.load_sources(sources, task)]
-    # Which target action dims each source drives: sources of other arms
-    # drive different subsets (a reacher2 two motors, an insert4 four), so
-    # the distillation target is kept in target dims with a mask.
-    self._source_dims = np.zeros((len(self.sources), task.act_dim))
-    for n, source in enumerate(self.sources):
-      self._source_dims[n, source.action_index] = 1.0
-    # Where every source drives the same dims, the loss indexes them (the
-    # numbers of the paper's study, whose reacher2 sources all drive
-    # motors 0 and 1); otherwise it masks each step's own dims.
+    # Sources of other arms drive different target action dims (a reacher2
+    # two motors, an insert4 four), so the distillation target is kept in
+    # target dims. Where every source drives the same dims, the loss indexes
+    # them (the numbers of the paper's study, whose reacher2 sources all
+    # drive motors 0 and 1); otherwise each step carries a mask of the dims
+    # its option's source drives.
     first = self.sources[0].action_index
     self._common_dims = torch.as_tensor(first) if all(
         np.array_equal(s.action_index, first) for s in self.sources) else None
@@ -161,8 +155,9 @@ class PTF(PPO):
     # The running option's source policy at every step of the rollout, in
     # target action dims, and which dims it drives: the distillation
     # targets (`batch_extras`).
-    self._targets = {'src_mean': np.zeros(tbr), 'src_std': np.ones(tbr),
-                     'src_mask': np.zeros(tbr)}
+    self._targets = {'src_mean': np.zeros(tbr), 'src_std': np.ones(tbr)}
+    if self._common_dims is None:
+      self._targets['src_mask'] = np.zeros(tbr)
 
   # -- options -----------------------------------------------------------------
 
@@ -207,9 +202,8 @@ class PTF(PPO):
     options = self._running_at_act
     # The running option's source policy on this step's states: the
     # distillation target of the PPO update (stored with the rollout).
-    src_mean = np.zeros(self._targets['src_mean'].shape[1:])
-    src_std = np.ones_like(src_mean)
-    src_mask = np.zeros_like(src_mean)
+    src = {k: np.zeros(v.shape[1:]) for k, v in self._targets.items()}
+    src['src_std'][:] = 1.0
     agree = np.zeros(options.shape + (len(self.sources),), bool)
     # The executed (clipped) actions.
     actions = np.asarray(transition.actions, dtype=np.float64)
@@ -218,17 +212,14 @@ class PTF(PPO):
       dims = source.action_index
       agree[..., n] = learning.agrees(actions[..., dims], mean, std) | (
           options == n)
-      rows = options == n
-      if rows.any():
-        for full, value in ((src_mean, mean[rows]),
-                            (src_std, np.broadcast_to(std, mean.shape)[rows])):
-          part = full[rows]
-          part[:, dims] = value
-          full[rows] = part
-        src_mask[rows] = self._source_dims[n]
-    self._targets['src_mean'][t] = src_mean
-    self._targets['src_std'][t] = src_std
-    self._targets['src_mask'][t] = src_mask
+      runs, envs = np.nonzero(options == n)
+      cells = (runs[:, None], envs[:, None], dims[None, :])
+      src['src_mean'][cells] = mean[runs, envs]
+      src['src_std'][cells] = np.broadcast_to(std, mean.shape)[runs, envs]
+      if 'src_mask' in src:
+        src['src_mask'][cells] = 1.0
+    for k, v in src.items():
+      self._targets[k][t] = v
 
     ended = np.asarray(transition.terminated) | np.asarray(
         transition.truncated)
