@@ -10,7 +10,7 @@ agent (its config names `apgt_a0.5` etc. set alpha); `ptf`, the PTF
 baseline.
 
 Importing `agents` sets torch to one intra-op thread: these small batched
-networks run fastest so (measured in the README, "Threads"). Set the
+networks run fastest so (`benchmarks/threads.py`, docs/performance.md). Set the
 environment variable HETERO_SUITE_TORCH_THREADS to another number before
 the import, to 0 to keep torch's default, or call `torch.set_num_threads`
 after it.

@@ -35,8 +35,8 @@ class BatchedLinear(nn.Module):
 
 
 class BatchedMLP(nn.Module):
-  """Three linear layers with two hidden ReLU layers (Table II: 3 layers,
-  64 hidden units)."""
+  """`num_layers` linear layers with a ReLU after each but the last
+  (Table II: 3 layers, 64 hidden units)."""
 
   def __init__(self, generators, in_dim, out_dim, hidden=64, num_layers=3,
                out_gain=1.0):

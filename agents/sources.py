@@ -30,9 +30,8 @@ CONSTANT_VAR = 1e-6
 #   goal;
 # - 'clip': through its own normaliser, as trained; any value but the one it
 #   saw lands on the +-10 clip (a g' target's goal seen by a G1 source), so
-#   V_S there is the critic far outside its data. The reference scores made
-#   before issue #12's fix used it; on the g' targets 'mean' is ahead by
-#   0.07-0.13 success at 40% of training (README, "Diagnostics").
+#   V_S there is the critic far outside its data. How the two compare is
+#   measured in docs/results.md.
 CONSTANT_INPUTS = ('clip', 'mean')
 
 

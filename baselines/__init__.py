@@ -19,6 +19,8 @@
   baselines/scores/paper_protocol/insert4.json`).
 """
 
+import functools
+import json
 import os
 
 SOURCES_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)),
@@ -28,6 +30,17 @@ SCORES_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)),
 # The paper's Tables III and IV, as data.
 PAPER_TABLES = os.path.join(os.path.dirname(os.path.abspath(__file__)),
                             'paper_tables.json')
+
+
+@functools.lru_cache(maxsize=1)
+def paper_tables():
+  """The paper's Tables III and IV: {name: {'title', 'targets',
+  'experiments', 'rows': {method: {'reward'|'success': [5]}}}}, the one
+  place that says which targets and experiments each table averages."""
+  with open(PAPER_TABLES) as f:
+    return json.load(f)['tables']
+
+
 # The paper's source tasks (Sec. IV-B).
 SOURCE_TASKS = ('reacher2/G1', 'reacher2/G2', 'reacher2/G3', 'reacher2/G4')
 

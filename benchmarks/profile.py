@@ -115,8 +115,8 @@ class _Capture:
     # The launcher's own parts.
     sweep.experiment_lib.check_agents = _timed(
         'launcher: agent checks', sweep.experiment_lib.check_agents)
-    sweep._write_result = _timed('launcher: record + checkpoint',  # pylint: disable=protected-access
-                                 sweep._write_result)  # pylint: disable=protected-access
+    sweep.workdir_lib.write_result = _timed('launcher: record + checkpoint',
+                                            sweep.workdir_lib.write_result)
     sweep.report_lib.write_report = _timed('launcher: report',
                                            sweep.report_lib.write_report)
 

@@ -2,7 +2,7 @@
 
     python -m benchmarks.threads [--episodes=60]
 
-Runs the README's Agents snippet (PPO, 20 seeds x 8 envs, reacher3/g) in a
+Runs docs/agents.md's PPO snippet (PPO, 20 seeds x 8 envs, reacher3/g) in a
 fresh process per setting, with HETERO_SUITE_TORCH_THREADS=1 (the library's
 default) and =0 (torch's own default, one thread per core), and prints the
 wall times and their ratio. `agents` sets one thread on import because these

@@ -5,7 +5,7 @@
 Trains PPO, `apgt` (alpha 0.5, the four reacher2 sources, K = 1024) and
 `ptf` (the same sources) for the same number of updates on the same task,
 20 batched seeds each, and prints seconds per 1000 env steps (summed over
-the seeds) and the ratio to PPO. Issue #6's goal: APGT at most 1.15x PPO.
+the seeds) and the ratio to PPO (the goal: APGT at most 1.15x PPO).
 A benchmark, never a test.
 """
 

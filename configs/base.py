@@ -58,7 +58,7 @@ def get_config(protocol=protocols.DEFAULT):
       # How a source sees target values of dims it never saw vary (a fixed-
       # goal source's goal dims): 'mean' (at its own value) or 'clip' (its
       # normaliser, as trained: any other goal hits the +-10 clip); see
-      # agents/sources.py and the README's diagnostics.
+      # agents/sources.py and docs/results.md.
       'source_constants': 'mean',
   })
   # PTF (Yang et al. 2020), defaults from the authors' code; see

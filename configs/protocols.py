@@ -7,8 +7,9 @@
   The settings the paper leaves open (observation normalisation, advantage
   standardisation, whether the time limit is terminal, batch size, epochs
   and minibatches) are to be chosen by calibrating PPO alone against the
-  paper's PPO rows (`python -m launch.calibrate`); until that search is
-  committed they keep the `gae` protocol's values.
+  paper's PPO rows (`python -m launch.calibrate`). That search is committed
+  in `baselines/calibration/`; no setting met its goal, so they keep the
+  `gae` protocol's values (docs/protocols.md).
 - `gae`: GAE(0.95) for every method, CleanRL's PPO: the protocol of the
   reference scores in `baselines/scores/`.
 - `custom`: no values are checked (any override of a protocol's key).

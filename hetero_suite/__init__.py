@@ -17,6 +17,9 @@ import collections.abc
 import inspect
 import re
 
+# First: importing it picks a headless GL backend before dm_control, which
+# reads MUJOCO_GL when it is first imported, is loaded.
+from hetero_suite import headless  # noqa: F401  pylint: disable=unused-import
 from hetero_suite import arm
 from hetero_suite import goals
 from hetero_suite import insert

@@ -55,7 +55,7 @@ JOINT_ARMATURE = 1e-3
 # the larger condim of a pair): a zero friction coefficient with the default
 # condim 3 still adds a degenerate friction pyramid to the solver, and with
 # it an arm pressed into the wall by PPO diverged about twice per 1000
-# insert4 episodes; with condim 1, none did in 6000 (see README).
+# insert4 episodes; with condim 1, none did in 6000.
 
 # Collision bits: links collide with the wall and with nothing else (no
 # self-collision, as in dm_control's reacher).

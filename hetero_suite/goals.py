@@ -72,3 +72,30 @@ def sample_goal(random: np.random.RandomState, distance_range) -> Goal:
   """Draws a goal uniformly in angle and in distance within `distance_range`."""
   lo, hi = distance_range
   return Goal(RANDOM, random.uniform(-math.pi, math.pi), random.uniform(lo, hi))
+
+
+def nearest(goal_name, candidates, tolerance=1e-9):
+  """The candidates whose fixed goal lies nearest to `goal_name`'s, ties all.
+
+  The "right" sources of a target in the paper's sense (Sec. IV-B): for g,
+  the source on G1; for g', which lies halfway between G1 and G4, both.
+
+  Args:
+    goal_name: a fixed goal's name, e.g. `g_prime`.
+    candidates: fixed goal names, e.g. the source tasks' `G1` ... `G4`.
+    tolerance: distances within it of the least count as ties (metres).
+
+  Returns:
+    The nearest candidates, in their given order.
+
+  Raises:
+    ValueError: for a name that is not a fixed goal.
+  """
+  for name in (goal_name, *candidates):
+    if name not in FIXED_GOALS:
+      raise ValueError(f'Unknown fixed goal {name!r}; valid: '
+                       f'{", ".join(FIXED_GOALS)}.')
+  xy = FIXED_GOALS[goal_name].xy
+  dist = [float(np.linalg.norm(FIXED_GOALS[c].xy - xy)) for c in candidates]
+  return tuple(c for c, d in zip(candidates, dist, strict=True)
+               if d <= min(dist) + tolerance)

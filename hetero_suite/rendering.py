@@ -16,6 +16,7 @@ import imageio.v2 as imageio
 import numpy as np
 
 from hetero_suite import atomic
+from hetero_suite import checks
 
 _VIDEO_FORMATS = ('.gif', '.mp4')
 _STILL_FORMATS = ('.png',)
@@ -120,13 +121,6 @@ def check_output(path):
   return ext
 
 
-def _check_count(name, value, minimum):
-  """Raises ValueError unless `value` is an integer >= `minimum`."""
-  if (not isinstance(value, (int, np.integer))
-      or isinstance(value, (bool, np.bool_)) or value < minimum):
-    raise ValueError(f'{name} must be an integer >= {minimum}, got {value!r}.')
-
-
 def render_rollout(env, policy, num_steps=100, camera_id='fixed', height=240,
                    width=240):
   """Runs `policy` in `env` and returns the frames, [T, H, W, 3] uint8.
@@ -154,9 +148,9 @@ def render_rollout(env, policy, num_steps=100, camera_id='fixed', height=240,
     ValueError: for an unknown camera (naming the valid ones), a policy that
       is not callable, or a non-positive size or negative `num_steps`.
   """
-  _check_count('num_steps', num_steps, 0)
-  _check_count('height', height, 1)
-  _check_count('width', width, 1)
+  checks.check_integer('num_steps', num_steps, 0)
+  checks.check_integer('height', height, 1)
+  checks.check_integer('width', width, 1)
   if not callable(policy):
     raise ValueError(f'policy must be a callable policy(time_step, '
                      f'action_spec) -> action, got {policy!r}.')
@@ -248,7 +242,7 @@ def save_rollout(env, policy, path, num_steps=100, camera_id='fixed',
   """
   ext = check_output(path)
   if ext in _STILL_FORMATS:
-    _check_count('frame', frame, 0)
+    checks.check_integer('frame', frame, 0)
     num_steps = frame
   frames = render_rollout(env, policy, num_steps, camera_id, height, width)
   save_frames(frames[-1:] if ext in _STILL_FORMATS else frames, path, fps)

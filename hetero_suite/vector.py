@@ -24,6 +24,8 @@ a truncated episode from the latter. `info['success'][i]` says whether an
 ended episode reached the goal (False for sub-envs that go on).
 """
 
+from typing import NamedTuple
+
 from absl import logging
 import mujoco
 import numpy as np
@@ -31,7 +33,21 @@ from dm_control.rl import control
 
 import hetero_suite
 from hetero_suite import arm
+from hetero_suite import checks
 from hetero_suite import specs
+
+
+class _Views(NamedTuple):
+  """One sub-env's MuJoCo structs and the views the hot loop reads and
+  writes (a tuple, so the loop unpacks it as fast as a plain one)."""
+
+  model: mujoco.MjModel
+  data: mujoco.MjData
+  ctrl: np.ndarray          # [act_dim], written each step.
+  qpos: np.ndarray          # The arm's joint angles [act_dim].
+  qvel: np.ndarray          # [act_dim].
+  tip: np.ndarray           # The fingertip's position [3].
+  warnings: np.ndarray      # MuJoCo's warning counters.
 
 
 class VectorEnv:
@@ -68,9 +84,7 @@ class VectorEnv:
       ValueError: for `num_envs < 1`, `random` in `task_kwargs`, or any bad
         argument `hetero_suite.load` rejects.
     """
-    if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
-        or num_envs < 1):
-      raise ValueError(f'num_envs must be an integer >= 1, got {num_envs!r}.')
+    checks.check_integer('num_envs', num_envs)
     task_kwargs = dict(task_kwargs or {})
     if 'random' in task_kwargs:
       raise ValueError('VectorEnv seeds its sub-envs from `seed`; do not pass '
@@ -117,8 +131,8 @@ class VectorEnv:
     self._views = []
     for e in self._envs:
       m, d = e.physics.model.ptr, e.physics.data.ptr
-      self._views.append((m, d, d.ctrl, d.qpos[:n], d.qvel[:n],
-                          d.geom_xpos[self._tip_id], d.warning.number))
+      self._views.append(_Views(m, d, d.ctrl, d.qpos[:n], d.qvel[:n],
+                                d.geom_xpos[self._tip_id], d.warning.number))
 
   @classmethod
   def for_seeds(cls, domain_name, task_name, seeds, envs_per_seed,
@@ -139,11 +153,12 @@ class VectorEnv:
 
   def _read(self, i):
     """Copies sub-env i's state into the batch buffers."""
-    _, d, _, qpos, qvel, tip, _ = self._views[i]
-    self._qpos[i] = qpos
-    self._qvel[i] = qvel
-    self._tip[i] = tip
-    self._goal[i] = d.geom_xpos[self._goal_id]  # Fixed within an episode.
+    views = self._views[i]
+    self._qpos[i] = views.qpos
+    self._qvel[i] = views.qvel
+    self._tip[i] = views.tip
+    # Fixed within an episode.
+    self._goal[i] = views.data.geom_xpos[self._goal_id]
 
   def _observe(self, rows=None):
     """Flat observations from the batch buffers (all rows, or `rows`)."""
@@ -240,8 +255,8 @@ class VectorEnv:
 
     One thread: MuJoCo releases the GIL in `mj_step`, but with two threads
     the hand-offs of the GIL around each sub-env's short step made the batch
-    slower, not faster (measured while writing this class, see the README's
-    performance section). Both cores are better used by two worker processes.
+    slower, not faster (measured while writing this class; docs/performance.md
+    has the simulation's speed). Both cores are better used by two worker processes.
 
     `mj_step` over the substeps equals dm_control's legacy sequence
     (`mj_step2`, `mj_step`, `mj_step1`): `mj_step1` + `mj_step2` is `mj_step`,

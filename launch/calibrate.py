@@ -5,9 +5,9 @@
 The paper leaves open observation normalisation, advantage standardisation,
 whether the time limit is terminal, and the batch (M, epochs, minibatches).
 Each setting below is run for PPO only, under the `paper` protocol, on the
-eight targets of Tables III and IV (configs reacher3, reacher4, insert3,
-insert4); its fit is how far PPO's five-phase success, averaged over each
-table's four tasks as the paper averages it (`report.paper_table`), lies
+eight targets of Tables III and IV (the experiments that
+`baselines/paper_tables.json` names for each table); its fit is how far PPO's five-phase success, averaged over each
+table's four tasks as the paper averages it (`compare.paper_table`), lies
 from the paper's PPO rows. No transfer method is run or looked at, so the
 choice cannot favour one. Success only: rewards are on this suite's own
 scale (-d / 0.2 per step), not the paper's.
@@ -17,6 +17,7 @@ its per-phase differences), resumable: each setting's sweeps live in
 `<workdir>/<setting>/<experiment>`.
 """
 
+import importlib
 import json
 import os
 
@@ -24,12 +25,9 @@ from absl import app
 from absl import flags
 import numpy as np
 
-from configs import insert3
-from configs import insert4
-from configs import reacher3
-from configs import reacher4
+import baselines
 from hetero_suite import atomic
-from launch import report
+from launch import compare
 from launch import sweep
 
 # name: PPO overrides on top of the paper protocol (one-step TD, eq. 7/15).
@@ -44,9 +42,10 @@ SETTINGS = {
     'epochs4': {'update_epochs': 4},
     'batch512': {'rollout_length': 64, 'num_minibatches': 2},
 }
-EXPERIMENTS = {'reacher3': reacher3, 'reacher4': reacher4,
-               'insert3': insert3, 'insert4': insert4}
-TABLES = {'III': ('reacher3', 'reacher4'), 'IV': ('insert3', 'insert4')}
+# {table: its experiments}, and every experiment once, in the tables' order.
+TABLES = {name: tuple(t['experiments'])
+          for name, t in baselines.paper_tables().items()}
+EXPERIMENTS = tuple(dict.fromkeys(e for exps in TABLES.values() for e in exps))
 GOAL = 0.08  # Every phase within +-0.08 of the paper's PPO row.
 
 _NUM_SEEDS = flags.DEFINE_integer('num_seeds', 5, 'Runs per target.')
@@ -58,7 +57,8 @@ _OUT = flags.DEFINE_string('out', 'baselines/calibration', 'Where the '
 
 
 def setting_config(experiment, overrides, num_seeds):
-  config = EXPERIMENTS[experiment].get_config('paper')
+  config = importlib.import_module(f'configs.{experiment}').get_config(
+      'paper')
   config.methods = 'ppo'
   config.num_seeds = num_seeds
   for key, value in overrides.items():
@@ -70,7 +70,7 @@ def fit(results):
   """{table: {'success_diff': [5], 'max_abs': float}} of PPO's rows."""
   out = {}
   for table in TABLES:
-    row = report.paper_table(results, table)['ppo']['success']
+    row = compare.paper_table(results, table)['ppo']['success']
     out[table] = {'ours': row['ours'], 'paper': row['paper'],
                   'diff': row['diff'],
                   'max_abs': float(np.max(np.abs(row['diff'])))}

@@ -25,14 +25,14 @@ from absl import app
 from absl import flags
 import numpy as np
 
+import baselines
 from hetero_suite import atomic
-from launch import report
+from launch import results as results_lib
 from launch import stats
 
-TABLES = {'III': ('reacher3/g', 'reacher3/g_prime', 'reacher4/g',
-                  'reacher4/g_prime'),
-          'IV': ('insert3/g', 'insert3/g_prime', 'insert4/g',
-                 'insert4/g_prime')}
+# {table: the four targets it averages}, from baselines/paper_tables.json.
+TABLES = {name: tuple(t['targets'])
+          for name, t in baselines.paper_tables().items()}
 PHASES = {'40%': 1, 'end': 4}
 # (claim, method, sign): sign +1 claims the method beats PPO, -1 that it is
 # worse.
@@ -43,10 +43,6 @@ CLAIMS = (
     ('PTF is worse than PPO', ('ptf',), -1, ('end',)),
 )
 SELECTION_METHOD = 'apgt_a0.5'
-# The right sources per goal (Sec. IV-B): g is G1's goal; g' lies between
-# G1 and G4.
-RIGHT_SOURCES = {'g': ('reacher2/G1',), 'g_prime': ('reacher2/G1',
-                                                    'reacher2/G4')}
 
 
 def _per_run(results, method, targets, phase):
@@ -97,12 +93,13 @@ def selection(results, episodes_at=500):
   for r in results:
     if r['method'] != SELECTION_METHOD or not r.get('selection'):
       continue
-    goal = r['target'].split('/')[1]
-    phase = min(report.NUM_PHASES - 1,
-                episodes_at * report.NUM_PHASES // r['episodes'])
-    share = sum(r['selection'].get(s, [0.0] * 5)[phase]
-                for s in RIGHT_SOURCES[goal])
-    rows.append({'target': r['target'], 'right_sources': RIGHT_SOURCES[goal],
+    # The sources on the goal nearest the target's (Sec. IV-B): G1 for g,
+    # G1 and G4 for g', which lies between them.
+    right = results_lib.right_sources(r['target'], list(r['selection']))
+    phase = min(results_lib.NUM_PHASES - 1,
+                episodes_at * results_lib.NUM_PHASES // r['episodes'])
+    share = sum(r['selection'][s][phase] for s in right)
+    rows.append({'target': r['target'], 'right_sources': list(right),
                  'phase': phase, 'share': share,
                  'verdict': 'reproduced' if share > 0.5 else
                             'not reproduced'})
@@ -133,7 +130,8 @@ def main(argv):
     raise SystemExit('error: give the reports or workdirs of reacher3, '
                      'reacher4, insert3 and insert4.')
   try:
-    results = [r for path in inputs for r in report.load_input(path)[1]]
+    results = [r for path in results_lib.resolve_inputs(inputs)
+               for r in results_lib.load_input(path)[1]]
     rows = judge(results)
     text = markdown(rows, group_verdicts(rows), selection(results))
   except (ValueError, KeyError, OSError) as err:

@@ -10,7 +10,7 @@ target, seeded apart from training and as long as the runs' own episodes
 `WORKDIR/evaluation.json` and `evaluation.md`: per target and method, each
 run's success rate, their IQM and its 95% stratified-bootstrap interval.
 This is how the transfer ladder's learnability witness is measured
-(README, "The transfer ladder").
+(docs/ladder.md).
 """
 
 import glob

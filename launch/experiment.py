@@ -6,6 +6,7 @@ changes a run's numbers.
 """
 
 import dataclasses
+import math
 import os
 from typing import Dict, Tuple
 
@@ -14,17 +15,9 @@ import baselines
 import hetero_suite
 from agents import sources as sources_lib
 from configs import protocols
+from hetero_suite import checks
 from launch import jobs
 from launch import methods as methods_lib
-
-# Config keys that change no run's numbers: how runs are executed, and which
-# runs exist (a run is keyed by target, method and seed). A workdir may be
-# resumed, or extended with more targets, methods or seeds, under other
-# values of these; every other key must match. Where the source models lie
-# (`sources_dir`) is one of them: what they are is `source_sha256`.
-EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
-                  'num_seeds', 'seed_offset', 'export_sources',
-                  'export_sources_to', 'command', 'sources_dir')
 
 
 def _split(text):
@@ -44,13 +37,42 @@ def parse_task(task_id: str) -> Tuple[str, str]:
   return domain, task
 
 
+# Relative cost per env step of the paper's agents, from the reference
+# sweeps' job times: PTF's option learning and source policies make it about
+# 1.7x PPO; APGT's source critics about 1.1x.
+_AGENT_COST = {'ptf': 1.7, 'apgt': 1.1}
+
+
 @dataclasses.dataclass(frozen=True)
 class Job:
-  """One (target, method, block of seeds)."""
+  """One (target, method, block of seeds), and the sources it is handed.
+
+  Attributes:
+    target: the target task id, e.g. `insert4/g`.
+    method: the config's method name, e.g. `apgt_a0.5`.
+    seeds: the runs' seeds, batched in one process.
+    sources: the experiment's (source id, model path) pairs; a method whose
+      agent takes sources gets them, and the record names them.
+  """
 
   target: str
   method: str
   seeds: Tuple[int, ...]
+  sources: Tuple[Tuple[str, str], ...] = ()
+
+  @property
+  def estimated_cost(self) -> float:
+    """A rough relative cost, to start the longest jobs first.
+
+    Runs x links (the physics and the episodes' lengths grow with the arm),
+    more for the insert's wall contacts and for the costlier agents. Only
+    the order of the jobs depends on it, never a result.
+    """
+    domain, n_links = hetero_suite.parse_domain(self.target.split('/')[0])
+    agent = methods_lib.parse(self.method).agent
+    return (len(self.seeds) * (1 + 0.25 * n_links)
+            * (1.5 if domain == 'insert' else 1.0)
+            * _AGENT_COST.get(agent, 1.0))
 
   @property
   def key(self) -> str:
@@ -74,8 +96,37 @@ class Experiment:
     return tuple(range(c.seed_offset, c.seed_offset + c.num_seeds))
 
   def source_path(self, source_id: str) -> str:
+    """Where the model of `source_id` lies (`config.sources_dir`, or the
+    shipped models of the config's protocol)."""
     return baselines.source_path(source_id, self.config.sources_dir,
                                  self.config.protocol)
+
+  def job(self, target: str, method: str, seeds: Tuple[int, ...]) -> Job:
+    """The job of `seeds` of `method` on `target`, with its sources."""
+    return Job(target, method, tuple(seeds),
+               tuple((s, self.source_path(s)) for s in self.sources))
+
+  def pending_jobs(self, done) -> Tuple[Job, ...]:
+    """The jobs that train every run not in `done`, longest first.
+
+    With `seeds_per_job` 0, a (target, method) pair's pending seeds are
+    split so that all `num_workers` workers have work when pairs are few.
+    Longest first (LPT scheduling): a long job started last would leave the
+    other workers idle at the end of the sweep.
+
+    Args:
+      done: {(target, method, seed)} of the runs already recorded.
+    """
+    c = self.config
+    pairs = [(t, m.name) for t in self.targets for m in self.methods]
+    per_job = c.seeds_per_job or math.ceil(
+        c.num_seeds / max(1, c.num_workers // len(pairs)))
+    out = []
+    for target, method in pairs:
+      seeds = [s for s in self.seeds if (target, method, s) not in done]
+      out.extend(self.job(target, method, seeds[i:i + per_job])
+                 for i in range(0, len(seeds), per_job))
+    return tuple(sorted(out, key=lambda j: j.estimated_cost, reverse=True))
 
   def source_sha256(self) -> Dict[str, str]:
     """{source id: SHA-256 of its checkpoint}, if any method uses sources."""
@@ -103,12 +154,12 @@ def check_agents(experiment: Experiment, plain_config) -> None:
   Raises:
     ValueError: naming the method, the target and what is wrong.
   """
-  seeds = experiment.seeds[:1]
   for target in experiment.targets:
     info = task_info(target)
     for method in experiment.methods:
+      job = experiment.job(target, method.name, experiment.seeds[:1])
       try:
-        jobs.make_agent(method.name, seeds, plain_config, info)
+        jobs.make_agent(job, plain_config, info)
       except ValueError as err:
         raise ValueError(f'{method.name} on {target}: {err}') from None
       except TypeError as err:  # A factory that does not fit the contract.
@@ -125,11 +176,8 @@ def build(config) -> Experiment:
   c = config
   protocols.check(c)
   for key in ('num_seeds', 'episodes', 'num_workers'):
-    value = c[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-      raise ValueError(f'{key} must be an integer >= 1, got {value!r}.')
-  if c.seeds_per_job < 0:
-    raise ValueError(f'seeds_per_job must be >= 0, got {c.seeds_per_job}.')
+    checks.check_integer(key, c[key])
+  checks.check_integer('seeds_per_job', c.seeds_per_job, minimum=0)
   if c.time_limit <= 0:
     raise ValueError(f'time_limit must be positive, got {c.time_limit}.')
   targets = tuple(_split(c.targets))

@@ -19,7 +19,6 @@ import numpy as np
 import torch
 
 import agents
-import baselines
 import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
@@ -46,30 +45,30 @@ def code_version():
       return 'unknown'
 
 
-def source_list(config):
-  return [s.strip() for s in config['sources'].split(',') if s.strip()]
-
-
-def make_agent(method_name, seeds, config, info):
-  """Builds the agent of a method for `info`, one run per seed.
+def make_agent(job, config, info):
+  """Builds the agent of `job`'s method for `info`, one run per seed.
 
   As the factory contract of `agents/core.py`: PPO's config always; the
-  experiment's source models if the factory takes `sources`; the method's
-  config section as `options` if it takes `options`.
+  job's source models if the factory takes `sources`; the method's config
+  section as `options` if it takes `options`.
+
+  Args:
+    job: a `launch.experiment.Job`.
+    config: the experiment config as a plain dict.
+    info: the target's `agents.TaskInfo`.
 
   Raises:
-    ValueError: for a bad option, a source that does not fit the target, or
-      options set for an agent that takes none.
+    ValueError: for a bad option, a source that does not fit the target, a
+      source model changed since the sweep started, or options set for an
+      agent that takes none.
   """
-  method = methods_lib.parse(method_name)
+  method = methods_lib.parse(job.method)
   factory = method.factory
   kwargs = dict(method.kwargs)
   if agents.core.accepts(factory, 'sources'):
     kwargs['sources'] = [
-        SourceModel(s, baselines.source_path(s, config['sources_dir'],
-                                             config.get('protocol')),
-                    info.state_names, info.action_names)
-        for s in source_list(config)]
+        SourceModel(source_id, path, info.state_names, info.action_names)
+        for source_id, path in job.sources]
   recorded = config.get('source_sha256') or {}
   for model in kwargs.get('sources', ()):
     if model.source_id in recorded and model.sha256 != recorded[
@@ -83,7 +82,7 @@ def make_agent(method_name, seeds, config, info):
   elif options:
     raise ValueError(f'Agent {method.agent!r} takes no options, but '
                      f'config.{method.options_key} sets {sorted(options)}.')
-  return factory(info, tuple(seeds), dict(config['ppo']), **kwargs)
+  return factory(info, tuple(job.seeds), dict(config['ppo']), **kwargs)
 
 
 def _checkpoint_bytes(agent):
@@ -116,7 +115,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       task_kwargs={'time_limit': config['time_limit']})
   info = agents.TaskInfo(job.target, venv.state_spec.names,
                          venv.action_spec.names)
-  agent = make_agent(job.method, job.seeds, config, info)
+  agent = make_agent(job, config, info)
+  source_ids = [source_id for source_id, _ in job.sources]
   # Per update: each run's episodes so far and, for transfer agents, how
   # often it chose each source since the last update (one-hot for APGT's
   # one selection per update, option-choice counts for PTF).
@@ -132,7 +132,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       counts = np.asarray(metrics['selection/counts']).astype(int)
     elif 'selection/source' in metrics:
       selected = np.asarray(metrics['selection/source']).astype(int)
-      counts = np.zeros((len(selected), len(source_list(config))), int)
+      counts = np.zeros((len(selected), len(source_ids)), int)
       counts[np.arange(len(selected)), selected] = 1
     if counts is not None:
       # A run that has its episodes is frozen: its choices no longer count.
@@ -168,7 +168,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
       'protocol': config.get('protocol'),
-      'sources': source_list(config),
+      'sources': source_ids,
       'source_sha256': config.get('source_sha256', {}),
       'command': config.get('command'),
       'commit': code_version(),

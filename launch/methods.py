@@ -61,7 +61,7 @@ def parse(name: str) -> Method:
     if not 0.0 <= alpha <= 1.0:
       raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
     return Method(name, 'apgt', {'alpha': alpha}, 'apgt')
-  if name in ('ptf', 'apgt'):  # `apgt` alone takes alpha from config.apgt.
+  if name in ('ptf', 'apgt'):  # `apgt` alone: the agent's default alpha.
     return Method(name, name, {}, name)
   if name == 'ppo':
     return Method(name, name, {}, None)

@@ -13,13 +13,13 @@ from absl import app
 from absl import flags
 from ml_collections import config_flags
 
-# The launcher renders nothing; EGL (headless) spares dm_control's import a
-# failing probe of an X display. Set before dm_control is first imported.
-os.environ.setdefault('MUJOCO_GL', 'egl')
-
 # Imported before absl parses flags, so that the dm_control and MuJoCo
-# import-time INFO lines stay out of the output.
+# import-time INFO lines stay out of the output. The variables the user set
+# are read first: importing the suite picks a headless GL backend.
+_USER_ENV = dict(os.environ)
+from launch import export  # noqa: E402
 from launch import sweep  # noqa: E402
+from launch import workdir as workdir_lib  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file(
     'config', None, 'Experiment config file, e.g. configs/insert4.py.',
@@ -64,8 +64,7 @@ def _unknown_key(err, argv):
                f'{suggestion.group(1)}?'
   if path.startswith('agent.'):
     return message + (' (config.agent is empty until your config file '
-                      'declares its keys; see the README, "Plug in a '
-                      'transfer agent")')
+                      'declares its keys; see docs/plugins.md)')
   return message + ' (the config file lists the valid keys)'
 
 
@@ -99,20 +98,32 @@ def main(argv):
   except OSError as err:  # A config file that is missing or fails to load.
     raise SystemExit(f'error: cannot load --config: {_one_line(err)}'
                      ) from None
+  command = sweep.default_command(sys.argv[1:],
+                                  sweep.recorded_env(_USER_ENV))
   try:
     report = sweep.run(config, _WORKDIR.value, _LAUNCHER.value,
                        _RAY_ADDRESS.value, overwrite=_OVERWRITE.value,
-                       command=sweep.default_command(sys.argv[1:]))
+                       command=command)
   except ValueError as err:
     # One line, a non-zero exit, no traceback.
     raise SystemExit(f'error: {err}') from None
+  except sweep.Interrupted as err:
+    # One line and the shell's status for the signal (130 for Ctrl-C, 143
+    # for SIGTERM); the workers are gone, the finished runs kept.
+    print(f'interrupted: {err.message}', file=sys.stderr, flush=True)
+    sys.exit(err.exit_status)
   print(f'report: {report}')
   print(f'plots: {os.path.join(os.path.dirname(report), "curves.png")}')
   if config.export_sources:
-    workdir = _WORKDIR.value or sweep.default_workdir(config)
-    print(f'sources: {sweep.export_dir(config, workdir)}')
+    workdir = _WORKDIR.value or workdir_lib.default_workdir(config)
+    print(f'sources: {export.export_dir(config, workdir)}')
 
 
 if __name__ == '__main__':
   flags.mark_flag_as_required('config')
-  app.run(main, flags_parser=_parse_flags)
+  try:
+    app.run(main, flags_parser=_parse_flags)
+  except KeyboardInterrupt:  # Ctrl-C before the sweep started: no traceback.
+    print('interrupted before the sweep started; nothing was trained',
+          file=sys.stderr)
+    sys.exit(130)

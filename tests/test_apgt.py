@@ -1,5 +1,7 @@
 """The transfer agent: eqs. 10-13 by hand, selection, alpha = 0 is PPO."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -9,6 +11,7 @@ import hetero_suite
 from agents import loop
 from agents.apgt import selection
 from agents.apgt import transfer
+from agents.ppo.agent import Rollout
 import baselines
 
 SOURCES = [(t, baselines.source_path(t))
@@ -56,19 +59,23 @@ def test_archive_is_fifo():
 def test_eqs_11_to_13_hand_worked():
   # One step, gamma 0.9: A_T = 1 + .9 * 2 - 1 = 1.8 (eq. 11);
   # A_S = 1 + .9 * 5 - 3 = 2.5 (eq. 12); alpha .25: .625 + 1.35 (eq. 13).
-  args = dict(rewards=np.array([1.0]), target_values=np.array([1.0]),
-              target_next_values=np.array([2.0]),
-              source_values=np.array([3.0]),
-              source_next_values=np.array([5.0]),
-              terminated=np.array([False]), truncated=np.array([True]),
-              alpha=0.25, gamma=0.9, gae_lambda=0.95)
+  unread = {f.name: None for f in dataclasses.fields(Rollout)}
+  rollout = Rollout(**dict(unread, rewards=np.array([1.0]),
+                           values=np.array([1.0]),
+                           next_values=np.array([2.0]),
+                           terminated=np.array([False]),
+                           truncated=np.array([True])))
+  args = dict(rollout=rollout, source_values=np.array([3.0]),
+              source_next_values=np.array([5.0]), alpha=0.25, gamma=0.9,
+              gae_lambda=0.95)
   adv, ret = transfer.transfer_advantages(mode='one_step', **args)
   np.testing.assert_allclose(adv, [0.25 * 2.5 + 0.75 * 1.8])
   np.testing.assert_allclose(ret, [1.8 + 1.0])  # The target critic's.
   adv_gae, _ = transfer.transfer_advantages(mode='gae', **args)
   np.testing.assert_allclose(adv_gae, adv)  # One step: GAE = TD error.
   # A termination: no bootstrap for either critic.
-  args.update(terminated=np.array([True]), truncated=np.array([False]))
+  args.update(rollout=dataclasses.replace(
+      rollout, terminated=np.array([True]), truncated=np.array([False])))
   adv, _ = transfer.transfer_advantages(mode='one_step', **args)
   np.testing.assert_allclose(adv, [0.25 * (1 - 3) + 0.75 * (1 - 1)])
   assert transfer.total_advantage(4.0, 0.0, 1.0) == 4.0

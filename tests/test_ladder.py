@@ -8,7 +8,7 @@ import pytest
 import baselines
 from configs import ladder
 from launch import experiment
-from launch import sweep
+from launch import workdir as workdir_lib
 
 
 @pytest.mark.parametrize('protocol', ['paper', 'gae'])
@@ -26,7 +26,7 @@ def test_ladder_builds_every_agent_with_shipped_sources(protocol):
     assert any(s.endswith('/' + goal) for s in exp.sources
                if s.startswith('insert'))
   # APGT and PTF take sources of different arms (two to four motors).
-  experiment.check_agents(exp, sweep._plain(config))  # pylint: disable=protected-access
+  experiment.check_agents(exp, workdir_lib.plain(config))
 
 
 def test_ladder_sources_are_recorded():

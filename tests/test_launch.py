@@ -11,6 +11,7 @@ import pytest
 from configs import reacher3
 from launch import experiment
 from launch import sweep
+from launch import workdir as workdir_lib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -109,7 +110,8 @@ def test_resume_redoes_only_unfinished_runs(tmp_path):
   runs = sorted(os.listdir(os.path.join(partial, 'runs')))
   os.remove(os.path.join(partial, 'runs', runs[0]))
   before = os.path.getmtime(os.path.join(partial, 'runs', runs[1]))
-  assert len(sweep.pending_jobs(experiment.build(_tiny()), partial)) == 1
+  assert len(experiment.build(_tiny()).pending_jobs(
+      workdir_lib.completed_runs(partial))) == 1
   sweep.run(_tiny(), partial)
   assert os.path.getmtime(os.path.join(partial, 'runs', runs[1])) == before
   assert _scores(partial) == _scores(full)
@@ -217,7 +219,7 @@ def test_longest_jobs_start_first():
           for t, m, n in (('reacher3/g', 'ppo', 20), ('insert4/g', 'ptf', 20),
                           ('insert4/g', 'ppo', 20), ('insert4/g', 'ppo', 5),
                           ('insert8/g', 'apgt_a0.5', 20))]
-  order = sorted(jobs, key=sweep.estimated_cost, reverse=True)
+  order = sorted(jobs, key=lambda j: j.estimated_cost, reverse=True)
   assert [(j.target, j.method, len(j.seeds)) for j in order] == [
       ('insert4/g', 'ptf', 20), ('insert8/g', 'apgt_a0.5', 20),
       ('insert4/g', 'ppo', 20), ('reacher3/g', 'ppo', 20),

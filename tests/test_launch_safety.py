@@ -150,8 +150,8 @@ def test_one_sweep_per_workdir_and_no_stale_lock(tmp_path):
   workdir.mkdir()
   holder = subprocess.Popen(
       [sys.executable, '-c', 'import sys, time\n'
-       'from launch import sweep\n'
-       f'lock = sweep.WorkdirLock({str(workdir)!r}).__enter__()\n'
+       'from launch import workdir\n'
+       f'lock = workdir.Lock({str(workdir)!r}).__enter__()\n'
        'print("locked", flush=True)\ntime.sleep(120)'],
       cwd=ROOT, stdout=subprocess.PIPE, text=True)
   try:

@@ -16,27 +16,22 @@ import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
 from launch import experiment
+from launch import compare
 from launch import jobs
-from launch import report
 from launch import stats
 from launch import sweep
 from tests.test_launch import ROOT, _report, _tiny
+from tests.test_readme import markdown_modules
 
-README = os.path.join(ROOT, 'README.md')
 TINY = ['--config.num_seeds=2', '--config.episodes=6',
         '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2']
 
 
 def readme_modules():
-  """{file name: code} of the README's Python blocks that are modules (their
-  docstring opens with the file name, e.g. `\"\"\"my_agent.py: ...`)."""
-  blocks = re.findall(r'```python\n(.*?)```', open(README).read(), re.S)
-  modules = {}
-  for block in blocks:
-    match = re.match(r'"""(\w+\.py): ', block)
-    if match:
-      modules[match.group(1)] = block
-  return modules
+  """{file name: code} of the Python blocks that are modules (their
+  docstring opens with the file name, e.g. `\"\"\"my_agent.py: ...`),
+  wherever they live: README.md and docs/*.md together."""
+  return markdown_modules()
 
 
 def test_readme_agent_runs_through_the_loop(tmp_path, monkeypatch):
@@ -85,19 +80,28 @@ def test_readme_transfer_agent_through_the_launcher(tmp_path):
                  *TINY)
   assert proc.returncode != 0 and 'differs in: agent' in proc.stderr
   assert proc.stderr.strip().count('\n') == 0, proc.stderr
-  # Judged against the reference scores: another budget is refused...
+  # Judged against the shipped reference, named without a path from the
+  # user's own folder: another budget is refused, naming the command that
+  # makes a like-for-like comparison...
   proc = subprocess.run(
-      [sys.executable, '-m', 'launch.report', str(workdir),
-       os.path.join(ROOT, 'baselines', 'scores', 'paper_protocol',
-                    'reacher3.json')],
-      capture_output=True, text=True, cwd=tmp_path, check=False)
+      [sys.executable, '-m', 'launch.report', 'workdir/kickstart',
+       'ref:reacher3'], capture_output=True, text=True, cwd=tmp_path,
+      check=False)
   assert proc.returncode != 0 and 'Traceback' not in proc.stderr
+  assert proc.stderr.strip().count('\n') == 0, proc.stderr
   assert 'episode budget 6 vs 1000' in proc.stderr
-  # ... a PPO sweep of the same budget gives verdicts, in comparison.md.
-  ppo = tmp_path / 'ppo'
-  proc = _launch(tmp_path, f'--config={ROOT}/configs/reacher3.py',
-                 '--config.methods=ppo', f'--workdir={ppo}', *TINY)
+  train, report = re.search(r'run: (.*), then (python -m launch\.report .*)$',
+                            proc.stderr.strip()).groups()
+  assert '--config.methods=ppo' in train and 'PYTHONPATH=' in train
+  assert report == 'python -m launch.report workdir/kickstart ' \
+                   'workdir/kickstart_ppo'
+  # ... and the command it names gives verdicts, in comparison.md.
+  path = os.path.dirname(sys.executable) + os.pathsep + os.environ['PATH']
+  proc = subprocess.run(train, shell=True, capture_output=True, text=True,
+                        cwd=tmp_path, check=False, env=dict(os.environ,
+                                                            PATH=path))
   assert proc.returncode == 0, proc.stderr[-3000:]
+  ppo = tmp_path / 'workdir' / 'kickstart_ppo'
   before = (workdir / 'report.md').read_text()
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.report', str(workdir), str(ppo),
@@ -145,21 +149,27 @@ def transfer_factory(task, seeds, config=None, sources=(), options=None):
 def test_sources_and_options_are_passed_by_signature():
   info = experiment.task_info('reacher3/g')
   config = dict(_tiny().to_dict())
+  exp = experiment.build(_tiny())
+
+  def job(method):
+    return exp.job('reacher3/g', method, (0,))
   # The factories as the launcher imports them (pytest may have imported
   # this file under another module name).
   calls = importlib.import_module('tests.test_plugin').CALLS
   calls.clear()
-  jobs.make_agent('tests.test_plugin:plain_factory', (0,), config, info)
+  jobs.make_agent(job('tests.test_plugin:plain_factory'), config, info)
   # **kwargs is no promise to take sources or options: none are passed.
-  jobs.make_agent('tests.test_plugin:forwarding_factory', (0,), config, info)
+  jobs.make_agent(job('tests.test_plugin:forwarding_factory'), config,
+                  info)
   config['agent'] = {'beta': 0.5}
-  jobs.make_agent('tests.test_plugin:transfer_factory', (0,), config, info)
+  jobs.make_agent(job('tests.test_plugin:transfer_factory'), config,
+                  info)
   assert calls == [('plain', 'reacher3/g'), ('forwarding', []),
                    ('transfer', [f'reacher2/G{k}' for k in range(1, 5)],
                     {'beta': 0.5})]
   # Options for an agent that takes none: an error, not silently dropped.
   with pytest.raises(ValueError, match=r"takes no options.*\['beta'\]"):
-    jobs.make_agent('tests.test_plugin:plain_factory', (0,), config, info)
+    jobs.make_agent(job('tests.test_plugin:plain_factory'), config, info)
   # A source model for another target is refused by the paper's agents.
   other = experiment.task_info('reacher4/g')
   model = SourceModel('reacher2/G1', os.path.join(
@@ -207,7 +217,7 @@ def test_verdicts_of_report_entries():
     return {'target': 't/g', 'method': f'{method} [{label}]', 'label': label,
             'episodes': episodes, 'time_limit': 2.0,
             'final_success': {'per_run': per_run}}
-  rows = report.verdicts([entry('a', 'x', [1.0] * 5),
+  rows = compare.verdicts([entry('a', 'x', [1.0] * 5),
                           entry('b', 'ppo', [0.0] * 5),
                           entry('b', 'apgt', [1.0] * 5),
                           entry('b', 'ptf', [1.0] * 4)], 'a', {'b'})
@@ -220,13 +230,13 @@ def test_verdicts_of_report_entries():
                 phases={'success_per_run': [[0.0] * 5] * 5}),
            dict(entry('b', 'ppo', [0.0] * 5),
                 phases={'success_per_run': [[1.0] * 5] * 5})]
-  (row,) = report.verdicts(early, 'a', {'b'}, phase=0)
+  (row,) = compare.verdicts(early, 'a', {'b'}, phase=0)
   assert (row['phase'], row['difference'], row['verdict']) == (20, -1.0,
                                                                'worse')
   with pytest.raises(ValueError, match='share no target'):
-    report.verdicts([entry('a', 'x', [1.0] * 5),
+    compare.verdicts([entry('a', 'x', [1.0] * 5),
                      dict(entry('b', 'y', [1.0] * 5), target='u/g')],
                     'a', {'b'})
   with pytest.raises(ValueError, match='episode budget 10 vs 20'):
-    report.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
+    compare.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
                     'a', {'b'})

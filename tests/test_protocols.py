@@ -9,8 +9,8 @@ import pytest
 
 from configs import insert4
 from configs import protocols
+from launch import compare
 from launch import experiment
-from launch import report
 from tests.test_launch import ROOT, _cli
 
 
@@ -55,7 +55,7 @@ def test_paper_table_averages_the_four_tasks_as_the_paper():
   results += [_entry(t, 'apgt_a0.5', [1.0] * 5, [0.0] * 5)
               for t in targets[:3]]
   results.append(_entry('insert4/g', 'ppo', [1.0] * 5, [0.0] * 5))
-  rows = report.paper_table(results, 'III')
+  rows = compare.paper_table(results, 'III')
   assert list(rows) == ['ppo']
   # (0.1 + 0.2 + 0.3 + 0.4) / 4 = 0.25; the paper's PPO row: .13 .33 .79 .98
   # .99.
@@ -64,9 +64,9 @@ def test_paper_table_averages_the_four_tasks_as_the_paper():
                              [0.12, -0.08, -0.54, -0.73, -0.74], atol=1e-9)
   np.testing.assert_allclose(rows['ppo']['reward']['ours'], [-25.0] * 5)
   with pytest.raises(ValueError, match='Table IV needs every method'):
-    report.paper_table(results, 'IV')
+    compare.paper_table(results, 'IV')
   with pytest.raises(ValueError, match="Unknown paper table 'V'"):
-    report.paper_table(results, 'V')
+    compare.paper_table(results, 'V')
 
 
 def test_paper_table_cli_from_reference_scores(tmp_path):

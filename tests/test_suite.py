@@ -215,7 +215,7 @@ def test_reward_and_termination_hand_worked():
 def test_reaching_terminates_with_discount_zero_and_time_limit_truncates():
   env = hetero_suite.load('reacher2', 'G1', task_kwargs={'random': 0})
   env.reset()
-  # Put the arm just outside the goal, moving into it.
+  # Put the tip inside the goal: a straight arm points at G1.
   with env.physics.reset_context():
     env.physics.data.qpos[:] = [0.0, 0.0]
   ts = env.step(np.zeros(2))

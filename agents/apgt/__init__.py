@@ -1,4 +1,4 @@
-"""The paper's adaptive policy-gradient transfer agent (issue #6)."""
+"""The paper's adaptive policy-gradient transfer agent."""
 
 from agents.apgt.agent import APGT
 from agents.apgt.agent import APGTOptions

@@ -28,6 +28,7 @@ from agents.apgt import selection
 from agents.apgt import transfer
 from agents.ppo import PPO
 from agents import sources as sources_lib
+from hetero_suite import checks
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,8 +42,7 @@ class APGTOptions:
     source_constants: how a source sees the target's values of the dims it
       never saw vary (`agents.sources.CONSTANT_INPUTS`): 'mean' (at the
       value it was trained on; the default) or 'clip' (its own normaliser,
-      as trained, which puts another goal on the +-10 clip: the reference
-      scores before issue #12's fix).
+      as trained, which puts another goal on the +-10 clip).
   """
 
   alpha: float = 0.5
@@ -53,9 +53,7 @@ class APGTOptions:
   def __post_init__(self):
     if not 0.0 <= self.alpha <= 1.0:
       raise ValueError(f'alpha must be in [0, 1], got {self.alpha}.')
-    if not isinstance(self.archive_size, int) or self.archive_size < 1:
-      raise ValueError(f'archive_size must be an integer >= 1, got '
-                       f'{self.archive_size!r}.')
+    checks.check_integer('archive_size', self.archive_size)
     if self.advantage not in ('gae', 'one_step'):
       raise ValueError(f"advantage must be 'gae' or 'one_step', got "
                        f'{self.advantage!r}.')
@@ -137,9 +135,8 @@ class APGT(PPO):
     self._selection = (selected, distances)
     source_values, source_next = self._source_values(rollout, selected)
     return transfer.transfer_advantages(
-        rollout.rewards, rollout.values, rollout.next_values, source_values,
-        source_next, rollout.terminated, rollout.truncated,
-        self.options.alpha, cfg.gamma, cfg.gae_lambda, self.options.advantage)
+        rollout, source_values, source_next, self.options.alpha, cfg.gamma,
+        cfg.gae_lambda, self.options.advantage)
 
   def update(self):
     metrics = super().update()

@@ -13,9 +13,8 @@ def total_advantage(source_advantage, target_advantage, alpha):
           + (1.0 - alpha) * np.asarray(target_advantage))
 
 
-def transfer_advantages(rewards, target_values, target_next_values,
-                        source_values, source_next_values, terminated,
-                        truncated, alpha, gamma, gae_lambda, mode='gae'):
+def transfer_advantages(rollout, source_values, source_next_values, alpha,
+                        gamma, gae_lambda, mode='gae'):
   """The actor's advantages and the critic's returns of one rollout.
 
   A_T = r + gamma V_T(s') - V_T(s) (eq. 11) and A_S = r + gamma V_S(s') -
@@ -24,9 +23,10 @@ def transfer_advantages(rewards, target_values, target_next_values,
   observation and stop at a termination, as PPO (`learning.td_errors`).
 
   Args:
-    rewards, target_values, target_next_values, source_values,
-      source_next_values: [T, ...].
-    terminated, truncated: [T, ...] bool.
+    rollout: the target's `agents.ppo.agent.Rollout`; its `rewards`,
+      `values` and `next_values` (V_T), `terminated` and `truncated` are
+      read, [T, ...].
+    source_values, source_next_values: V_S(s) and V_S(s') [T, ...].
     alpha: transfer weight of eq. (13).
     gamma, gae_lambda: as PPO.
     mode: 'one_step', the paper's literal form: the advantage is eq. (13)
@@ -41,15 +41,16 @@ def transfer_advantages(rewards, target_values, target_next_values,
   if mode not in ('gae', 'one_step'):
     raise ValueError(f"advantage mode must be 'gae' or 'one_step', got "
                      f'{mode!r}.')
-  a_target = learning.td_errors(rewards, target_values, target_next_values,
-                                terminated, gamma)   # eq. (11)
-  a_source = learning.td_errors(rewards, source_values, source_next_values,
-                                terminated, gamma)   # eq. (12)
+  r = rollout
+  a_target = learning.td_errors(r.rewards, r.values, r.next_values,
+                                r.terminated, gamma)   # eq. (11)
+  a_source = learning.td_errors(r.rewards, source_values, source_next_values,
+                                r.terminated, gamma)   # eq. (12)
   blended = total_advantage(a_source, a_target, alpha)  # eq. (13)
-  _, returns = learning.gae_from_deltas(a_target, terminated, truncated,
-                                        gamma, gae_lambda, target_values)
+  _, returns = learning.gae_from_deltas(a_target, r.terminated, r.truncated,
+                                        gamma, gae_lambda, r.values)
   if mode == 'one_step':
     return blended, returns
-  advantages, _ = learning.gae_from_deltas(blended, terminated, truncated,
-                                           gamma, gae_lambda, target_values)
+  advantages, _ = learning.gae_from_deltas(blended, r.terminated, r.truncated,
+                                           gamma, gae_lambda, r.values)
   return advantages, returns

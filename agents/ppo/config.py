@@ -3,6 +3,8 @@
 import dataclasses
 from typing import Any, Mapping
 
+from hetero_suite import checks
+
 
 @dataclasses.dataclass(frozen=True)
 class PPOConfig:
@@ -55,10 +57,7 @@ class PPOConfig:
   def __post_init__(self):
     for name in ('num_envs', 'rollout_length', 'update_epochs',
                  'num_minibatches', 'hidden', 'num_layers'):
-      value = getattr(self, name)
-      if not isinstance(value, int) or value < 1:
-        raise ValueError(f'PPOConfig.{name} must be an integer >= 1, got '
-                         f'{value!r}.')
+      checks.check_integer(f'PPOConfig.{name}', getattr(self, name))
     if self.num_layers < 2:
       raise ValueError(f'PPOConfig.num_layers must be >= 2, got '
                        f'{self.num_layers}.')

@@ -1,4 +1,4 @@
-"""PTF, the option-learning transfer baseline (issue #7)."""
+"""PTF, the option-learning transfer baseline."""
 
 from agents.ptf.agent import PTF
 from agents.ptf.agent import PTFOptions

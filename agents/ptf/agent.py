@@ -36,6 +36,7 @@ from agents import networks
 from agents.ppo import PPO
 from agents.ptf import learning
 from agents import sources as sources_lib
+from hetero_suite import checks
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,18 +45,18 @@ class PTFOptions:
 
   Attributes:
     option_hidden: units of the option network's shared layer (authors: 20).
-    option_lr: Adam step of the option and termination updates (issue #7's
+    option_lr: Adam step of the option and termination updates (our
       reading of the authors' reacher settings: 1e-3).
     option_batch: replay minibatch per option update (authors: 32).
     target_update_every: option updates between target-network copies
-      (issue #7: 1000).
+      (our reading of the authors' settings: 1000).
     memory_size: replay capacity per run (authors: 200000; 50000 here to
       keep 20 runs in memory).
     learning_starts: env steps per run before option learning (authors'
       `learning_step`: 1000).
     epsilon_start, epsilon_max, epsilon_increment: the greedy probability
       of option choice, rising per episode (authors: 0, 0.9, 0.0005).
-    c1: distillation weight (issue #7: 1e-3).
+    c1: distillation weight (the authors' code: 1e-3; the paper gives none).
     c3: distillation decay rate per episode (authors: 5e-4).
     xi: termination margin; None is the authors' adaptive margin.
     option_grad_clip: per-run gradient norm clip of the option network
@@ -82,9 +83,7 @@ class PTFOptions:
   def __post_init__(self):
     for name in ('option_hidden', 'option_batch', 'target_update_every',
                  'memory_size'):
-      if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
-        raise ValueError(f'PTF option {name} must be an integer >= 1, got '
-                         f'{getattr(self, name)!r}.')
+      checks.check_integer(f'PTF option {name}', getattr(self, name))
     if self.c1 < 0 or self.c3 < 0:
       raise ValueError(f'c1 and c3 must be >= 0, got {self.c1}, {self.c3}.')
     sources_lib.check_constant_inputs(self.source_constants)

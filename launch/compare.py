@@ -1,0 +1,184 @@
+"""Comparisons: verdicts of one input's methods against another's, and the
+paper's Tables III and IV from results.
+
+A verdict compares two methods on one target in one phase: the difference
+of their success IQMs with a 95% bootstrap interval (`stats.iqm_difference`)
+and a word (`stats.verdict`). Runs made with another episode budget, time
+limit or protocol are refused, with the command that makes a like-for-like
+comparison.
+"""
+
+import collections
+import shlex
+
+import numpy as np
+
+import baselines
+from launch import results as results_lib
+from launch import stats
+
+NUM_PHASES = results_lib.NUM_PHASES
+_SETTINGS = (('episodes', 'episode budget'), ('time_limit', 'time limit'),
+             ('protocol', 'protocol'))
+
+
+class Mismatch(ValueError):
+  """Two methods run with other settings: their difference says nothing."""
+
+
+def like_for_like(command, workdir):
+  """The command that trains PPO as `command` trained its methods, into
+  `<workdir>_ppo`, and the report that then compares the two; or a
+  template where the command is not known.
+
+  Args:
+    command: the recorded launcher command (with its environment prefix),
+      or None.
+    workdir: the workdir of the runs to compare.
+  """
+  out = f'{workdir.rstrip("/")}_ppo'
+  if not command:
+    train = ('python -m launch.run --config=<your config> '
+             f'--config.methods=ppo --workdir={out}')
+  else:
+    words = shlex.split(command)
+    keep = [w for w in words if not w.startswith(('--config.methods=',
+                                                  '--workdir='))]
+    train = shlex.join(keep + ['--config.methods=ppo', f'--workdir={out}'])
+    # The environment prefix stays as written: VAR=value words are kept.
+  return f'{train}, then python -m launch.report {workdir} {out}'
+
+
+def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
+  """The first input's methods against every reference method, per target.
+
+  The difference of success IQMs in `phase` (0-4; default the final one),
+  own minus reference, with a 95% bootstrap interval
+  (`stats.iqm_difference`) and a word (`stats.verdict`).
+
+  Raises:
+    Mismatch: where a reference was run with another episode budget, time
+      limit or protocol than the method it is compared with.
+    ValueError: where a reference lacks per-run scores.
+  """
+  rows = []
+  by_target = collections.defaultdict(list)
+  for r in results:
+    by_target[r['target']].append(r)
+  for target, entries in by_target.items():
+    own = [r for r in entries if r['label'] == own_label]
+    refs = [r for r in entries if r['label'] in reference_labels]
+    for mine in own:
+      for ref in refs:
+        for key, what in _SETTINGS:
+          if (mine.get(key) is not None and ref.get(key) is not None
+              and mine[key] != ref[key]):
+            raise Mismatch(
+                f'cannot compare {mine["method"]} with {ref["method"]} on '
+                f'{target}: {what} {mine[key]} vs {ref[key]}; compare runs '
+                'made with the same settings')
+        a = results_lib.phase_scores(mine, phase)
+        b = results_lib.phase_scores(ref, phase)
+        if a is None or b is None:
+          raise ValueError(
+              f'{ref["method"]} on {target} has no per-run scores (a report '
+              'of an older version); regenerate it with python -m '
+              'launch.report.')
+        diff, lo, hi = stats.iqm_difference(a, b)
+        rows.append({'target': target, 'phase': (phase + 1) * 20,
+                     'method': mine['method'],
+                     'reference': ref['method'], 'difference': diff,
+                     'ci95': [lo, hi],
+                     'verdict': stats.verdict(lo, hi, len(a), len(b))})
+  if not rows:
+    raise ValueError(f'{own_label} and {", ".join(sorted(reference_labels))} '
+                     'share no target; compare runs of the same targets.')
+  return rows
+
+
+VERDICT_METHOD = (
+    'Verdict: per target, the difference of success IQMs in one phase (each '
+    'run\'s mean success over that fifth of its episodes, by default the '
+    'last, `--phase`; the first input minus the reference), with a 95% percentile bootstrap interval '
+    '(2000 resamples, each drawing both methods\' runs with replacement, '
+    'independently); "better" or "worse" where the interval excludes 0, '
+    'otherwise "no difference at N vs M runs"; no verdict below 5 runs on '
+    'either side.')
+
+
+def verdict_markdown(rows):
+  phase = rows[0]['phase'] if rows else 100
+  lines = [f'## Verdict (success in the {phase}% phase)', '',
+           '| target | method | reference | difference '
+           '[95% CI] | verdict |', '|---|---|---|---:|---|']
+  for v in rows:
+    lines.append(f'| {v["target"]} | {v["method"]} | {v["reference"]} | '
+                 f'{v["difference"]:+.2f} [{v["ci95"][0]:+.2f}, '
+                 f'{v["ci95"][1]:+.2f}] | {v["verdict"]} |')
+  return lines + ['', VERDICT_METHOD, '']
+
+
+def paper_table(results, table):
+  """The paper's Table III or IV from our results, beside the paper's cells.
+
+  The paper averages each phase's reward and success over four tasks
+  (Table III: reacher3 and reacher4 with g and g'; Table IV: insert3 and
+  insert4); so does this, with equal weight per task, over the methods that
+  ran on all four.
+
+  Args:
+    results: `report.json` entries covering the table's four targets.
+    table: 'III' or 'IV'.
+
+  Returns:
+    {method: {'reward'|'success': {'ours', 'paper', 'diff'}: [5]}}, for the
+    methods the paper reports.
+
+  Raises:
+    ValueError: for an unknown table, or when no method ran on all four
+      targets (naming those missing).
+  """
+  tables = baselines.paper_tables()
+  if table not in tables:
+    raise ValueError(f'Unknown paper table {table!r}; valid: '
+                     f'{", ".join(tables)}.')
+  spec = tables[table]
+  by_method = collections.defaultdict(dict)
+  for r in results:
+    if r['target'] in spec['targets']:
+      by_method[r['method'].split(' [')[0]][r['target']] = r
+  rows = {}
+  for method, paper in spec['rows'].items():
+    entries = by_method.get(method, {})
+    if len(entries) < len(spec['targets']):
+      continue
+    row = {}
+    for key in ('reward', 'success'):
+      ours = np.mean([entries[t]['phases'][key] for t in spec['targets']],
+                     axis=0)
+      row[key] = {'ours': ours.round(4).tolist(), 'paper': paper[key],
+                  'diff': (ours - np.asarray(paper[key])).round(4).tolist()}
+    rows[method] = row
+  if not rows:
+    found = sorted({r['target'] for r in results})
+    raise ValueError(f'Table {table} needs every method on '
+                     f'{", ".join(spec["targets"])}; the inputs hold '
+                     f'{", ".join(found) or "no runs"}.')
+  return rows
+
+
+def paper_table_markdown(rows, table):
+  """The table in the paper's format: ours (paper, difference) per cell."""
+  pct = ' | '.join(f'{p}%' for p in (20, 40, 60, 80, 100))
+  lines = [f'Table {table} (paper\'s layout; each cell: ours (paper, ours - '
+           'paper), averaged over the four tasks)', '',
+           f'| method | reward: {pct} | success: {pct} |',
+           '|---|' + '---:|' * 10]
+  for method, row in rows.items():
+    cells = []
+    for key, fmt in (('reward', '.1f'), ('success', '.2f')):
+      for o, p, d in zip(row[key]['ours'], row[key]['paper'],
+                         row[key]['diff'], strict=True):
+        cells.append(f'{o:{fmt}} ({p:{fmt}}, {d:+{fmt}})')
+    lines.append(f'| {method} | ' + ' | '.join(cells) + ' |')
+  return '\n'.join(lines) + '\n'

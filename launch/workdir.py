@@ -1,0 +1,216 @@
+"""A sweep's workdir: its identity, its lock, the runs it holds, its files.
+
+Layout:
+    config.json               the experiment's config, with the SHA-256 of
+                              every source model (one that would change a
+                              run's numbers is refused; more targets,
+                              methods or seeds extend the sweep)
+    .lock                     held (flock) by the sweep running on it
+    runs/<job>.json           one completed job: every run's learning
+                              episodes (written atomically on completion)
+    checkpoints/<job>.pt      the job's final models
+    metrics/<job>.jsonl       per-update metrics, appended while training
+    sweeps.jsonl              one line per launch that trained anything
+    report.md, report.json, curves.png, selection.png   (launch.report)
+
+A run (target, method, seed) is done when some `runs/*.json` holds it;
+rerunning the same command skips done runs and trains the rest, with the
+same numbers as an uninterrupted sweep (runs are deterministic given their
+seeds, and independent of the runs they are batched with).
+"""
+
+import fcntl
+import glob
+import json
+import os
+import time
+
+from configs import protocols
+from hetero_suite import atomic
+
+# Config keys that change no run's numbers: how runs are executed, and which
+# runs exist (a run is keyed by target, method and seed). A workdir may be
+# resumed, or extended with more targets, methods or seeds, under other
+# values of these; every other key must match. Where the source models lie
+# (`sources_dir`) is one of them: what they are is `source_sha256`.
+EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
+                  'num_seeds', 'seed_offset', 'export_sources',
+                  'export_sources_to', 'command', 'sources_dir')
+
+# Keys added since workdirs were first written, with the value a workdir
+# without them was made under: such a workdir resumes as before.
+_LEGACY = {'agent': {}, 'protocol': 'gae',
+           'ppo': {'bootstrap_truncation': True},
+           'apgt': {'source_constants': 'clip'},
+           'ptf': {'source_constants': 'clip'}}
+
+
+def plain(config):
+  """A ConfigDict (or a dict) as the plain dict that workers are handed."""
+  return json.loads(config.to_json_best_effort()) if hasattr(
+      config, 'to_json_best_effort') else dict(config)
+
+
+def default_workdir(config):
+  """`workdir/<name>`, or `workdir/<name>_<protocol>` off the default one."""
+  suffix = '' if config.protocol == protocols.DEFAULT else (
+      f'_{config.protocol}')
+  return os.path.join('workdir', config.name + suffix)
+
+
+def _result_config(config):
+  """The keys that change a run's numbers (source hashes apart)."""
+  out = {k: v for k, v in config.items()
+         if k not in EXECUTION_KEYS + ('source_sha256',)}
+  for key, value in _LEGACY.items():
+    if isinstance(value, dict):
+      out[key] = dict(value, **(out.get(key) or {}))
+    else:
+      out.setdefault(key, value)
+  return out
+
+
+def merge_source_sha256(workdir, stored, new):
+  """The union of the hashes; a source whose hash changed is refused.
+
+  Adding or dropping a transfer method (and so the sources it hashes) is
+  fine; a model that is not the one the workdir's runs were trained with is
+  not.
+
+  Raises:
+    ValueError: naming the changed sources.
+  """
+  stored = stored or {}
+  changed = sorted(s for s in set(stored) & set(new) if stored[s] != new[s])
+  if changed:
+    raise ValueError(
+        f'The source models changed since workdir {workdir!r} was made '
+        f'({", ".join(changed)}: SHA-256 differs); use another --workdir or '
+        'restore the models it was trained with.')
+  return dict(stored, **new)
+
+
+def _not_writable(workdir, err):
+  return ValueError(f'Workdir {workdir!r} is not writable: '
+                    f'{err.strerror or err}.')
+
+
+def create(workdir):
+  """Makes `workdir` (and its parents); ValueError where it cannot."""
+  try:
+    os.makedirs(workdir, exist_ok=True)
+  except OSError as err:
+    raise _not_writable(workdir, err) from None
+
+
+def prepare(workdir, config):
+  """Creates `workdir`'s layout, or checks that it holds the same config.
+
+  Args:
+    workdir: the sweep's workdir.
+    config: the plain config, with `source_sha256` and `command`.
+
+  Raises:
+    ValueError: if it is not writable or holds a different config.
+  """
+  try:
+    for sub in ('runs', 'checkpoints', 'metrics'):
+      os.makedirs(os.path.join(workdir, sub), exist_ok=True)
+    probe = os.path.join(workdir, '.write-test')
+    with atomic.atomic_open(probe, 'w') as f:
+      f.write('ok')
+    os.remove(probe)
+  except OSError as err:
+    raise _not_writable(workdir, err) from None
+  path = os.path.join(workdir, 'config.json')
+  if os.path.exists(path):
+    with open(path) as f:
+      stored = json.load(f)
+    old, new = _result_config(stored), _result_config(config)
+    if old != new:
+      keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+      raise ValueError(
+          f'Workdir {workdir!r} holds a different config (differs in: '
+          f'{", ".join(keys)}); use another --workdir or the same config.')
+    config = dict(config, source_sha256=merge_source_sha256(
+        workdir, stored.get('source_sha256'), config.get('source_sha256', {})))
+  with atomic.atomic_open(path, 'w') as f:
+    json.dump(config, f, indent=1, sort_keys=True)
+
+
+class Lock:
+  """An exclusive lock on a workdir, held while a sweep runs on it.
+
+  `flock` on `<workdir>/.lock`: the kernel releases it when the holder dies,
+  whatever the signal, so a killed run leaves no stale lock. The file holds
+  the holder's pid, for the message of the next one.
+  """
+
+  def __init__(self, workdir):
+    self.path = os.path.join(workdir, '.lock')
+    self._file = None
+
+  def __enter__(self):
+    # Opened without truncating: the holder's pid stays readable.
+    try:
+      f = open(self.path, 'a+')  # pylint: disable=consider-using-with
+    except OSError as err:
+      raise _not_writable(os.path.dirname(self.path), err) from None
+    try:
+      fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+      f.seek(0)
+      pid = f.read().strip() or '?'
+      f.close()
+      raise ValueError(f'workdir {os.path.dirname(self.path)} is in use by '
+                       f'pid {pid}; wait for it, or use another --workdir.'
+                       ) from None
+    f.seek(0)
+    f.truncate()
+    f.write(str(os.getpid()))
+    f.flush()
+    self._file = f
+    return self
+
+  def __exit__(self, *exc):
+    self._file.close()  # Releases the lock; the file may stay.
+    self._file = None
+
+
+def completed_runs(workdir):
+  """{(target, method, seed)} of every recorded run."""
+  done = set()
+  for path in glob.glob(os.path.join(workdir, 'runs', '*.json')):
+    with open(path) as f:
+      record = json.load(f)
+    done.update((record['target'], record['method'], s)
+                for s in record['seeds'])
+  return done
+
+
+def metrics_path(workdir, job):
+  """Where `job`'s per-update metrics are appended while it trains."""
+  return os.path.join(workdir, 'metrics', job.key + '.jsonl')
+
+
+def write_result(workdir, job, record, checkpoint):
+  """Writes a finished job's checkpoint, then its record, each atomically."""
+  with atomic.atomic_open(
+      os.path.join(workdir, 'checkpoints', job.key + '.pt'), 'wb') as f:
+    f.write(checkpoint)
+  # The record last: a run counts as done only once its files are whole.
+  with atomic.atomic_open(os.path.join(workdir, 'runs', job.key + '.json'),
+                          'w') as f:
+    json.dump(record, f)
+
+
+def log_launch(workdir, start, jobs, launcher, command, commit):
+  """Appends one line to `sweeps.jsonl`: the wall time of a launch that
+  trained `jobs` (their own times are in their records), for the report."""
+  line = {'started': time.strftime('%Y-%m-%dT%H:%M:%S',
+                                   time.localtime(start)),
+          'seconds': round(time.time() - start, 1), 'jobs': len(jobs),
+          'runs': sum(len(j.seeds) for j in jobs),
+          'launcher': launcher, 'command': command, 'commit': commit}
+  with open(os.path.join(workdir, 'sweeps.jsonl'), 'a') as f:
+    f.write(json.dumps(line) + '\n')

@@ -1,0 +1,88 @@
+"""Ctrl-C and SIGTERM stop a sweep cleanly: every process gone within
+seconds, one line, the shell's status, and a rerun that resumes with the
+numbers of an uninterrupted sweep."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.test_launch import ROOT, _scores
+
+
+def _command(workdir):
+  # Three jobs of one run each on two workers: when the first finishes,
+  # the others are still training.
+  return [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
+          '--config.targets=reacher3/g', '--config.methods=ppo',
+          '--config.num_seeds=3', '--config.seeds_per_job=1',
+          '--config.num_workers=2', '--config.episodes=80',
+          '--config.ppo.rollout_length=32', '--config.ppo.num_envs=2',
+          f'--workdir={workdir}']
+
+
+def _group_alive(pgid):
+  try:
+    os.killpg(pgid, 0)
+  except ProcessLookupError:
+    return False
+  return True
+
+
+@pytest.mark.parametrize('signum, status', [(signal.SIGINT, 130),
+                                            (signal.SIGTERM, 143)])
+def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
+                                                       status):
+  workdir = tmp_path / 'wd'
+  out, err = tmp_path / 'out', tmp_path / 'err'
+  # A session of its own: the group a terminal's Ctrl-C would reach (the
+  # driver, its workers and multiprocessing's resource tracker).
+  with open(out, 'w') as fout, open(err, 'w') as ferr:
+    driver = subprocess.Popen(_command(workdir), cwd=ROOT, stdout=fout,
+                              stderr=ferr, start_new_session=True,
+                              env=dict(os.environ, MUJOCO_GL='egl'))
+  try:
+    deadline = time.time() + 180
+    while time.time() < deadline and 'finished' not in out.read_text():
+      assert driver.poll() is None, err.read_text()
+      time.sleep(0.2)
+    assert 'finished' in out.read_text(), 'no job finished in 180 s'
+    os.killpg(driver.pid, signum)
+    sent = time.time()
+    driver.wait(timeout=10)
+    while time.time() < sent + 10 and _group_alive(driver.pid):
+      time.sleep(0.1)
+    assert not _group_alive(driver.pid), 'processes left after 10 s'
+  finally:
+    if _group_alive(driver.pid):
+      os.killpg(driver.pid, signal.SIGKILL)
+    driver.wait()
+  assert driver.returncode == status
+  stderr = err.read_text()
+  assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr
+  # The progress bar's last state, then one line.
+  last = stderr.replace('\r', '\n').strip().splitlines()[-1]
+  match = re.fullmatch(rf'interrupted: (\d+) runs? kept in {workdir}; rerun '
+                       'the same command to resume', last)
+  assert match, stderr[-500:]
+  assert stderr.count('interrupted') == 1
+  kept = int(match.group(1))
+  assert 1 <= kept < 3
+  assert len(list((workdir / 'runs').glob('*.json'))) == kept
+  # No half-written file: every file in runs/ and checkpoints/ is whole.
+  assert not list(workdir.glob('**/.tmp-*'))
+
+  if signum == signal.SIGINT:
+    rerun = subprocess.run(_command(workdir), cwd=ROOT, capture_output=True,
+                           text=True, check=False,
+                           env=dict(os.environ, MUJOCO_GL='egl'))
+    assert rerun.returncode == 0, rerun.stderr[-2000:]
+    assert f'{3 - kept} jobs to run, {kept} runs already done' in rerun.stdout
+    whole = tmp_path / 'whole'
+    subprocess.run(_command(whole), cwd=ROOT, capture_output=True,
+                   check=True, env=dict(os.environ, MUJOCO_GL='egl'))
+    assert _scores(workdir) == _scores(whole)

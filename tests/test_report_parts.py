@@ -1,0 +1,138 @@
+"""The report's parts by hand: reference names, labels, right sources, the
+like-for-like command, the ETA, PPO first in report.md, and a headless GL
+backend picked by default."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+import baselines
+from hetero_suite import goals
+from hetero_suite import headless
+from launch import compare
+from launch import progress
+from launch import report
+from launch import results
+from tests.test_launch import ROOT
+
+
+def test_reference_names_resolve_under_the_workdir_protocol():
+  scores = baselines.SCORES_DIR
+  assert results.reference_path('reacher3', 'paper') == os.path.join(
+      scores, 'paper_protocol', 'reacher3.json')
+  assert results.reference_path('reacher3', 'gae') == os.path.join(
+      scores, 'reacher3.json')
+  assert results.reference_path('ladder', 'paper') == os.path.join(
+      scores, 'ladder.json')
+  assert results.reference_path('ladder', 'gae') == os.path.join(
+      scores, 'ladder_gae.json')
+  # A full name wins whatever the protocol; no protocol: the default.
+  assert results.reference_path('paper_protocol/insert4', 'gae').endswith(
+      os.path.join('paper_protocol', 'insert4.json'))
+  assert results.reference_path('insert4').endswith(
+      os.path.join('paper_protocol', 'insert4.json'))
+  assert 'paper_protocol/insert4' in results.reference_names()
+  with pytest.raises(ValueError, match='No reference scores ref:nope; valid: '
+                     'ref:insert3, '):
+    results.reference_path('nope', 'paper')
+
+
+def test_labels_are_the_shortest_unique_tails():
+  assert results.labels(['workdir/kickstart/', '/x/scores/paper_protocol/'
+                         'reacher3.json']) == ['kickstart', 'reacher3']
+  assert results.labels(['a/x/run', 'b/x/run']) == ['a/x/run', 'b/x/run']
+  assert results.labels(['a/x/run', 'b/y/run']) == ['x/run', 'y/run']
+  assert results.labels(['p', 'q'], ['mine', 'ref']) == ['mine', 'ref']
+  with pytest.raises(ValueError, match='distinct labels'):
+    results.labels(['p', 'q'], ['same', 'same'])
+  with pytest.raises(ValueError, match='2 names for 1 inputs'):
+    results.labels(['p'], ['a', 'b'])
+
+
+def test_right_sources_are_those_nearest_the_target_goal():
+  # g is G1's goal; g' lies halfway between G1 and G4 (Sec. IV-B).
+  assert goals.nearest('g', ['G1', 'G2', 'G3', 'G4']) == ('G1',)
+  assert goals.nearest('g_prime', ['G1', 'G2', 'G3', 'G4']) == ('G1', 'G4')
+  ladder = ['reacher2/G1', 'reacher2/G4', 'insert3/g', 'insert4/g_prime']
+  assert results.right_sources('insert5/g', ladder) == ('reacher2/G1',
+                                                        'insert3/g')
+  assert results.right_sources('insert5/g_prime', ladder) == (
+      'insert4/g_prime',)
+  assert results.right_sources('reacher3/random', ladder) == ()
+  with pytest.raises(ValueError, match="Unknown fixed goal 'G9'"):
+    goals.nearest('g', ['G9'])
+
+
+def test_like_for_like_command_trains_ppo_as_the_runs_were():
+  command = ("PYTHONPATH=/my/dir python -m launch.run --config=kick.py "
+             "--config.episodes=200 --config.methods=kickstart:Kickstart "
+             "--workdir=w/k")
+  assert compare.like_for_like(command, 'w/k/') == (
+      'PYTHONPATH=/my/dir python -m launch.run --config=kick.py '
+      '--config.episodes=200 --config.methods=ppo --workdir=w/k_ppo, then '
+      'python -m launch.report w/k/ w/k_ppo')
+  assert compare.like_for_like(None, 'wd').startswith(
+      'python -m launch.run --config=<your config> --config.methods=ppo '
+      '--workdir=wd_ppo')
+
+
+def test_eta_comes_from_the_finished_jobs_cost():
+  assert progress.eta_seconds(30.0, 0.0, 10.0) is None  # Nothing finished.
+  # A quarter of the cost in 30 s: the other three quarters in 90 s.
+  assert progress.eta_seconds(30.0, 2.5, 10.0) == pytest.approx(90.0)
+  assert progress.eta_seconds(30.0, 10.0, 10.0) == 0.0
+
+
+def _entry(method, per_run, label=None, selection=None):
+  return {'target': 'reacher3/g', 'method': method, 'num_seeds': len(per_run),
+          'episodes': 100, 'time_limit': 2.0, 'protocol': 'paper',
+          'env_steps': 1000, 'label': label, 'selection': selection,
+          'phases': {'reward': [0.0] * 5, 'success': [0.5] * 5,
+                     'success_per_run': [[v] * 5 for v in per_run]},
+          'final_success': {'iqm': 0.5, 'ci95': [0.4, 0.6],
+                            'per_run': list(per_run)}}
+
+
+def test_report_puts_ppo_first_with_every_difference_from_it():
+  shares = {'reacher2/G1': [1.0] * 5, 'reacher2/G2': [0.0] * 5}
+  rows = [_entry('apgt_a0.5', [1.0] * 6, selection=shares),
+          _entry('ptf', [0.0] * 6, selection=shares),
+          _entry('ppo', [0.0] * 6)]
+  text = report.markdown('reacher3', rows)
+  table = [line for line in text.splitlines() if line.startswith('| ')]
+  assert table[1].startswith('| ppo |') and '| - |' in table[1]
+  # apgt: 1.0 against PPO's 0.0 in every run and resample.
+  assert '| +1.00 [+1.00, +1.00] |' in table[2]
+  assert 'Source selection of apgt_a0.5' in text
+  assert 'Option choices of ptf' in text
+  provenance = report.provenance_markdown(
+      [dict(rows[0], commits=['abc'], commands=['python -m launch.run'])], [])
+  assert (text + provenance).count('\n\n## Provenance') == 1
+
+
+def test_headless_backend_by_default_and_the_user_wins():
+  linux, found = 'linux', lambda lib: f'lib{lib}.so.1'
+  assert headless.default_backend({}, linux, found) == 'egl'
+  assert headless.default_backend({}, linux, lambda lib: (
+      'libOSMesa.so' if lib == 'OSMesa' else None)) == 'osmesa'
+  assert headless.default_backend({}, linux, lambda lib: None) is None
+  assert headless.default_backend({'MUJOCO_GL': 'osmesa'}, linux,
+                                  found) is None
+  assert headless.default_backend({'DISPLAY': ':0'}, linux, found) is None
+  assert headless.default_backend({}, 'darwin', found) is None
+
+
+def test_report_entry_point_is_quiet_without_a_display(tmp_path):
+  env = {k: v for k, v in os.environ.items()
+         if k not in ('MUJOCO_GL', 'DISPLAY', 'WAYLAND_DISPLAY')}
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.report', 'ref:reacher3',
+       f'--out={tmp_path}'], capture_output=True, text=True, cwd=ROOT,
+      env=env, check=False)
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  assert 'GLFW' not in proc.stderr and 'DISPLAY' not in proc.stderr
+  # A report of a reference: its selection plot from the per-phase shares.
+  assert (tmp_path / 'selection.png').exists()
+  assert (tmp_path / 'report.md').read_text().startswith('# reacher3')
