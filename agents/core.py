@@ -155,6 +155,20 @@ def options_from(cls, options=None, **overrides):
 AgentFactory = Callable[..., Agent]
 
 
+def check_rollout_loop(agent, name: str) -> None:
+  """Refuses a transfer agent on PPO's segments loop (the `authors`
+  protocol), which only PPO itself runs so far: its hooks see whole
+  rollouts of every run at once, not each run's own segments.
+
+  Raises:
+    ValueError: naming the agent and the loop.
+  """
+  if agent.config.loop != 'rollout':
+    raise ValueError(f"{name} runs on PPO's 'rollout' loop only, got loop "
+                     f"{agent.config.loop!r} (the authors protocol runs PPO "
+                     'alone so far).')
+
+
 def accepts(factory: AgentFactory, name: str) -> bool:
   """Whether `factory` names a parameter `name` in its signature.
 

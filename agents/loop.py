@@ -25,11 +25,23 @@ class EpisodeLog:
   env_steps: np.ndarray
 
 
+BUDGET_UNITS = ('episodes', 'updates')
+
+
 def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           on_update: Optional[Callable[[dict, np.ndarray], None]] = None,
           on_episodes: Optional[Callable[..., None]] = None,
-          max_env_steps: Optional[int] = None) -> EpisodeLog:
+          max_env_steps: Optional[int] = None,
+          budget_unit: str = 'episodes') -> EpisodeLog:
   """Trains until every run has completed `episodes` learning episodes.
+
+  With `budget_unit` 'updates' the budget counts updates instead, the
+  paper's episode counter e read as Algorithm 1 counts it (one per pass of
+  collect, select, update): every run trains for `episodes` updates, and
+  the log's entry k of a run is the episode during which its update k came
+  (an episode that spans several updates fills several entries), so that
+  phases and curves are over updates. It needs one env per run and an
+  agent that counts its updates per run (`num_updates`, as PPO does).
 
   Args:
     agent: R = `num_seeds` runs.
@@ -45,6 +57,7 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
       of the learning episodes that just ended (those within the budget).
     max_env_steps: optional cap on loop iterations, i.e. control steps of
       every env (a benchmark's budget, or a safety net).
+    budget_unit: 'episodes' or 'updates' (see above).
 
   Returns:
     An `EpisodeLog`.
@@ -55,6 +68,16 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
   if num_envs * num_seeds != venv.num_envs:
     raise ValueError(f'{venv.num_envs} sub-envs do not split into '
                      f'{num_seeds} runs.')
+  if budget_unit not in BUDGET_UNITS:
+    raise ValueError(f'budget_unit must be one of {", ".join(BUDGET_UNITS)}, '
+                     f'got {budget_unit!r}.')
+  if budget_unit == 'updates':
+    if num_envs != 1 or not hasattr(agent, 'num_updates'):
+      raise ValueError("budget_unit 'updates' needs one env per run and an "
+                       'agent that counts its updates (num_updates), got '
+                       f'{num_envs} envs per run and {type(agent).__name__}.')
+    return _train_updates(agent, venv, num_seeds, episodes, on_update,
+                          on_episodes, max_env_steps)
   log = EpisodeLog(np.zeros((num_seeds, episodes)),
                    np.zeros((num_seeds, episodes), dtype=bool),
                    np.zeros((num_seeds, episodes), dtype=np.int64),
@@ -97,6 +120,62 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
     metrics = agent.update()
     if metrics is not None and on_update is not None:
       on_update(metrics, done_count.copy())
+    obs = next_obs
+    steps += 1
+    if max_env_steps is not None and steps >= max_env_steps:
+      break
+  return log
+
+
+def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
+                   max_env_steps):
+  """`train` with the budget counted in updates (one env per run)."""
+  log = EpisodeLog(np.zeros((num_seeds, updates)),
+                   np.zeros((num_seeds, updates), dtype=bool),
+                   np.zeros((num_seeds, updates), dtype=np.int64),
+                   np.zeros(num_seeds, dtype=np.int64))
+  filled = np.zeros(num_seeds, dtype=np.int64)  # Entries with their episode.
+  # The entries of the updates made during each run's current episode.
+  pending = [[] for _ in range(num_seeds)]
+  shape = (num_seeds, 1)
+  obs = venv.reset().reshape(shape + (-1,))
+  steps = 0
+  while (filled < updates).any():
+    actions = agent.act(obs)
+    next_obs, reward, terminated, truncated, info = venv.step(
+        actions.reshape(venv.num_envs, -1))
+    log.env_steps += filled < updates
+    next_obs = next_obs.reshape(shape + (-1,))
+    agent.observe(core.Transition(
+        obs=obs, actions=actions, reward=reward.reshape(shape),
+        terminated=terminated.reshape(shape),
+        truncated=truncated.reshape(shape), next_obs=next_obs,
+        final_obs=info['final_observation'].reshape(shape + (-1,))))
+    # The update first: one made at an episode's last step is that
+    # episode's.
+    before = np.array(agent.num_updates)
+    metrics = agent.update()
+    for r in np.flatnonzero(np.asarray(agent.num_updates) > before):
+      if before[r] < updates:
+        pending[r].append(int(before[r]))
+    reached = (np.asarray(agent.num_updates) >= updates) & (before < updates)
+    if reached.any():
+      agent.freeze(reached)  # Acts on to its episode's end, learns no more.
+    ended = terminated | truncated
+    rec = []
+    for r in np.flatnonzero(ended):
+      for k in pending[r]:
+        log.returns[r, k] = info['episode_return'][r]
+        log.success[r, k] = info['success'][r]
+        log.lengths[r, k] = info['episode_length'][r]
+        rec.append((r, k))
+      filled[r] += len(pending[r])
+      pending[r] = []
+    if on_episodes is not None and rec:
+      r, k = np.asarray(rec).T
+      on_episodes(r, log.returns[r, k], log.success[r, k])
+    if metrics is not None and on_update is not None:
+      on_update(metrics, filled.copy())
     obs = next_obs
     steps += 1
     if max_env_steps is not None and steps >= max_env_steps:

@@ -68,3 +68,61 @@ def per_seed_grad_clip_(parameters, max_norm: float) -> torch.Tensor:
   for g in grads:
     g.mul_(scale.view(-1, *([1] * (g.dim() - 1))))
   return norms
+
+
+class RunAdam:
+  """Adam over parameters with a leading run axis that steps only some runs.
+
+  In the authors' loop (`PPOConfig.loop = 'segments'`) each run updates at
+  its own times, when its own segment is full or its episode ends; a run
+  that does not update must keep its parameters and its Adam moments and
+  step count as they are, so that it learns as it would alone. The update
+  is torch's Adam (Kingma & Ba 2015, bias-corrected moments, eps added to
+  the corrected root), per run.
+  """
+
+  def __init__(self, parameters, lr: float, betas=(0.9, 0.999),
+               eps: float = 1e-8):
+    self.parameters = list(parameters)
+    self.lr, self.betas, self.eps = lr, betas, eps
+    self.exp_avg = [torch.zeros_like(p) for p in self.parameters]
+    self.exp_avg_sq = [torch.zeros_like(p) for p in self.parameters]
+    self.steps = torch.zeros(self.parameters[0].shape[0], dtype=torch.float64)
+
+  def zero_grad(self):
+    for p in self.parameters:
+      p.grad = None
+
+  @torch.no_grad()
+  def step(self, runs: torch.Tensor):
+    """One Adam step for the runs where `runs` [R] (bool) is True."""
+    beta1, beta2 = self.betas
+    self.steps += runs.to(self.steps.dtype)
+    # Bias corrections per run; a run with no step yet never moves.
+    correction1 = (1 - beta1 ** self.steps).clamp(min=1e-12)
+    correction2 = (1 - beta2 ** self.steps).clamp(min=1e-12)
+    for p, m, v in zip(self.parameters, self.exp_avg, self.exp_avg_sq,
+                       strict=True):
+      if p.grad is None:
+        continue
+      shape = (-1,) + (1,) * (p.dim() - 1)
+      sel = runs.view(shape)
+      g = p.grad
+      m.copy_(torch.where(sel, beta1 * m + (1 - beta1) * g, m))
+      v.copy_(torch.where(sel, beta2 * v + (1 - beta2) * g * g, v))
+      c1 = correction1.to(p.dtype).view(shape)
+      c2 = correction2.to(p.dtype).view(shape)
+      update = self.lr / c1 * m / (v.sqrt() / c2.sqrt() + self.eps)
+      p.sub_(torch.where(sel, update, torch.zeros_like(update)))
+
+  def state_dict(self):
+    return {'exp_avg': [m.clone() for m in self.exp_avg],
+            'exp_avg_sq': [v.clone() for v in self.exp_avg_sq],
+            'steps': self.steps.clone()}
+
+  def load_state_dict(self, state):
+    for mine, theirs in ((self.exp_avg, state['exp_avg']),
+                         (self.exp_avg_sq, state['exp_avg_sq'])):
+      for a, b in zip(mine, theirs, strict=True):
+        a.copy_(b)
+    self.steps.copy_(state['steps'])

@@ -31,8 +31,17 @@ CONSTANT_VAR = 1e-6
 # - 'clip': through its own normaliser, as trained; any value but the one it
 #   saw lands on the +-10 clip (a g' target's goal seen by a G1 source), so
 #   V_S there is the critic far outside its data. How the two compare is
-#   measured in docs/results.md.
-CONSTANT_INPUTS = ('clip', 'mean')
+#   measured in docs/results.md;
+# - 'centre': centred on the source's running mean but neither divided by
+#   its (near-zero) std nor clipped, i.e. in raw units, as a source trained
+#   without observation normalisation would see them: another goal enters
+#   as its offset from the source's goal in metres (g' seen by a G1 source:
+#   -0.06 and -0.13), near the source's data rather than at +-10.
+# Every other dim is normalised and clipped as trained under every rule (and
+# a source trained without normalisation sees raw dims under every rule).
+# How each ranks target states against the target's own critic is measured
+# by `python -m launch.sources_quality` (docs/agents.md).
+CONSTANT_INPUTS = ('clip', 'mean', 'centre')
 
 
 def check_constant_inputs(mode, name='source_constants'):
@@ -66,8 +75,10 @@ class SourceModel:
     log_std: the source policy's log std, [1, 1, A_S].
     constant_dims: bool [D_S], the source dims that never varied in its
       training (running variance below `CONSTANT_VAR`).
-    constant_inputs: how those dims see target values (`CONSTANT_INPUTS`);
-      'mean' as loaded, see `with_constant_inputs`.
+    constant_inputs: how those dims see target values (`CONSTANT_INPUTS`:
+      'mean' at the source's mean, 'clip' through its normaliser, 'centre'
+      minus its mean in raw units); 'mean' as loaded, see
+      `with_constant_inputs`.
   Methods:
     value(target_obs): V_S on target states.
     policy(target_obs): the source policy's mean and std on target states.
@@ -138,11 +149,16 @@ class SourceModel:
     return model
 
   def _inputs(self, target_obs):
-    x = np.asarray(target_obs, dtype=np.float64)[..., self.state_index]
+    raw = np.asarray(target_obs, dtype=np.float64)[..., self.state_index]
+    x = raw
     if self._norm:
-      x = self.obs_norm.normalize(x[None])[0]  # The source's own statistics.
-      if self.constant_inputs == 'mean' and self.constant_dims.any():
-        x[..., self.constant_dims] = 0.0  # The source's mean, normalised.
+      x = self.obs_norm.normalize(raw[None])[0]  # The source's statistics.
+      const = self.constant_dims
+      if self.constant_inputs == 'mean' and const.any():
+        x[..., const] = 0.0  # The source's mean, normalised.
+      elif self.constant_inputs == 'centre' and const.any():
+        # Centred but not scaled by the near-zero std, nor clipped.
+        x[..., const] = raw[..., const] - self.obs_norm.mean[0, const]
     shape = x.shape
     return torch.as_tensor(x.reshape(1, -1, shape[-1]),
                            dtype=torch.float32), shape[:-1]

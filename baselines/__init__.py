@@ -50,6 +50,8 @@ def shipped_sources_dir(protocol='gae'):
   `sources/<protocol>/` (e.g. the paper protocol's, trained under it)."""
   if protocol in (None, 'gae', 'custom'):
     return SOURCES_DIR
+  if protocol == 'authors':  # No models of its own: the paper protocol's.
+    protocol = 'paper'
   return os.path.join(SOURCES_DIR, protocol)
 
 

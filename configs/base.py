@@ -38,6 +38,10 @@ def get_config(protocol=protocols.DEFAULT):
   config.num_seeds = 20  # Independent runs per method and target (paper: 20).
   config.seed_offset = 0  # Runs use seeds seed_offset .. + num_seeds - 1.
   config.episodes = 1000  # Learning episodes per run.
+  # What `episodes` counts: 'episodes' (environment episodes) or 'updates'
+  # (collect-and-update iterations, Algorithm 1's counter e; one env per
+  # run, as the authors protocol has).
+  config.budget_unit = 'episodes'
   config.time_limit = 2.0  # Seconds per episode (100 control steps).
   # Runs per job: a (target, method) pair's runs train batched in one
   # process; 0 puts all of them in one job.
@@ -56,13 +60,17 @@ def get_config(protocol=protocols.DEFAULT):
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).
       'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
       # How a source sees target values of dims it never saw vary (a fixed-
-      # goal source's goal dims): 'mean' (at its own value) or 'clip' (its
-      # normaliser, as trained: any other goal hits the +-10 clip); see
-      # agents/sources.py and docs/results.md.
+      # goal source's goal dims): 'mean' (at its own value), 'clip' (its
+      # normaliser, as trained: any other goal hits the +-10 clip) or
+      # 'centre' (minus its mean, unscaled and unclipped: as a source
+      # trained without normalisation); see agents/sources.py and
+      # docs/results.md.
       'source_constants': 'mean',
   })
   # PTF (Yang et al. 2020), defaults from the authors' code; see
   # agents/ptf/agent.py:PTFOptions for where each comes from.
+  # ptf.source_constants: as apgt.source_constants ('mean', 'clip' or
+  # 'centre'), for the source policies.
   ptf = {k: v for k, v in PTFOptions().__dict__.items() if k != 'xi'}
   config.ptf = ml_collections.ConfigDict(ptf)
   config.ptf.xi = config_dict.placeholder(float)  # None: adaptive margin.
@@ -71,4 +79,9 @@ def get_config(protocol=protocols.DEFAULT):
   # your own config file (a locked config takes no new keys from the command
   # line), then override them with --config.agent.KEY=VALUE.
   config.agent = ml_collections.ConfigDict()
-  return protocols.apply(config, protocol)
+  config = protocols.apply(config, protocol)
+  if protocol == 'authors':
+    # The transfer agents do not run on the authors' loop yet
+    # (agents.core.check_rollout_loop): PPO alone.
+    config.methods = 'ppo'
+  return config

@@ -12,6 +12,26 @@
   `gae` protocol's values (docs/protocols.md).
 - `gae`: GAE(0.95) for every method, CleanRL's PPO: the protocol of the
   reference scores in `baselines/scores/`.
+- `authors`: the PPO of the PTF authors' code (tianpeiyang/PTF_code,
+  `run/run_ppo.py`, `alg/PPO.py`), on which the paper says its compared
+  algorithms run, with Table II's sizes (three layers of 64, learning rate
+  1e-3, gamma 0.99; the authors' code has one layer of 20 and 3e-4). One
+  env per run; a run updates when its segment has M = `ppo.rollout_length`
+  steps (the authors' `batch_size`: 32) or its episode ends, with one
+  gradient step (`ppo.loop = 'segments'`). The critic's target is the
+  segment's discounted return, bootstrapped from V(s') unless the segment
+  ended at a terminal state (GAE with lambda = 1 over the segment), and the
+  actor's advantage is that return minus V(s), not standardised. The
+  authors' policy head (mean tanh, std softplus), entropy coefficient 0.01,
+  no gradient clipping. Their two Adams (actor, critic) are one Adam on the
+  sum of both losses here: the same update (`PPO._update_segments`); the
+  critic's loss is their plain mean square (`vf_coef` 2 on our half mean
+  square). Left free, to calibrate against the paper's PPO rows: M,
+  observation normalisation (the authors have none) and what the episode
+  budget counts (`config.budget_unit`). For APGT the reading would be
+  eq. (13) on A_T and A_S of this same form, each critic with its own V(s)
+  and bootstrap V(s') and the target's rewards; the transfer agents do not
+  run on this loop yet, so its configs run PPO alone.
 - `custom`: no values are checked (any override of a protocol's key).
 
 Choose one with the config string: `--config=configs/insert4.py:paper`.
@@ -20,6 +40,13 @@ Choose one with the config string: `--config=configs/insert4.py:paper`.
 PROTOCOLS = {
     'paper': {'ppo.gae_lambda': 0.0},
     'gae': {'ppo.gae_lambda': 0.95},
+    'authors': {'ppo.loop': 'segments', 'ppo.num_envs': 1,
+                'ppo.update_epochs': 1, 'ppo.num_minibatches': 1,
+                'ppo.gae_lambda': 1.0, 'ppo.norm_adv': False,
+                'ppo.norm_obs': False, 'ppo.ent_coef': 0.01,
+                'ppo.max_grad_norm': 0.0, 'ppo.vf_coef': 2.0,
+                'ppo.policy_head': 'tanh_softplus',
+                'ppo.rollout_length': 32},
     'custom': {},
 }
 DEFAULT = 'paper'
@@ -55,6 +82,11 @@ def apply(config, name):
   return config
 
 
+# Values a protocol sets as its default but leaves free: the checks skip
+# them (the calibration searches over them).
+FREE = {'authors': ('ppo.norm_obs', 'ppo.rollout_length')}
+
+
 def check(config):
   """Checks that `config` holds its protocol's values.
 
@@ -65,7 +97,7 @@ def check(config):
   name = config['protocol']
   check_name(name)
   for key, value in PROTOCOLS[name].items():
-    if _get(config, key) != value:
+    if key not in FREE.get(name, ()) and _get(config, key) != value:
       raise ValueError(
           f'protocol {name!r} sets {key} = {value!r}, but the config has '
           f'{_get(config, key)!r}; choose the protocol with '

@@ -19,7 +19,7 @@ from launch import stats
 
 NUM_PHASES = results_lib.NUM_PHASES
 _SETTINGS = (('episodes', 'episode budget'), ('time_limit', 'time limit'),
-             ('protocol', 'protocol'))
+             ('protocol', 'protocol'), ('budget_unit', 'budget unit'))
 
 
 class Mismatch(ValueError):

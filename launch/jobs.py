@@ -153,7 +153,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   try:
     log = loop.train(agent, venv, len(job.seeds), config['episodes'],
                      on_update=on_update,
-                     on_episodes=on_episodes if progress is not None else None)
+                     on_episodes=on_episodes if progress is not None else None,
+                     budget_unit=config.get('budget_unit', 'episodes'))
   finally:
     if metrics_file is not None:
       metrics_file.close()
@@ -168,6 +169,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
       'protocol': config.get('protocol'),
+      'budget_unit': config.get('budget_unit', 'episodes'),
       'sources': source_ids,
       'source_sha256': config.get('source_sha256', {}),
       'command': config.get('command'),

@@ -105,8 +105,13 @@ def right_sources(target, sources):
   return tuple(s for g in nearest for s in by_goal[g])
 
 
-def build_results(groups, time_limit=None, protocol=None):
-  """The `results` entries of report.json, one per (target, method)."""
+def build_results(groups, time_limit=None, protocol=None,
+                  budget_unit='episodes'):
+  """The `results` entries of report.json, one per (target, method).
+
+  `episodes` is the budget in `budget_unit` ('episodes', or 'updates':
+  then every "episode" of the phases and curves is an update's entry,
+  `agents.loop.train`)."""
   results = []
   for (target, method), g in sorted(groups.items()):
     final = np.array_split(g['success'], NUM_PHASES, axis=1)[-1].mean(1)
@@ -117,6 +122,7 @@ def build_results(groups, time_limit=None, protocol=None):
         'episodes': g['episodes'],
         'time_limit': time_limit,
         'protocol': protocol,
+        'budget_unit': budget_unit,
         'env_steps': int(g['env_steps']),
         'phases': {'reward': phase_means(g['returns']),
                    'success': phase_means(g['success']),
@@ -245,7 +251,8 @@ def load_input(path):
       if selection_shares(g['records'], g['sources'], g['episodes']):
         selection[(target, method)] = (g['sources'], per_episode_selection(g))
     results = build_results(groups, time_limit=config.get('time_limit'),
-                            protocol=config.get('protocol', 'gae'))
+                            protocol=config.get('protocol', 'gae'),
+                            budget_unit=config.get('budget_unit', 'episodes'))
     return config.get('name', path), results, curves, selection
   try:
     with open(path) as f:

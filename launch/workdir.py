@@ -39,8 +39,9 @@ EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
 
 # Keys added since workdirs were first written, with the value a workdir
 # without them was made under: such a workdir resumes as before.
-_LEGACY = {'agent': {}, 'protocol': 'gae',
-           'ppo': {'bootstrap_truncation': True},
+_LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
+           'ppo': {'bootstrap_truncation': True, 'loop': 'rollout',
+                   'policy_head': 'gaussian'},
            'apgt': {'source_constants': 'clip'},
            'ptf': {'source_constants': 'clip'}}
 

@@ -191,7 +191,7 @@ def test_source_constant_inputs_clip_vs_mean():
   assert source.constant_inputs == 'mean'  # The copy left it alone.
   assert clip.critic is source.critic
   with pytest.raises(ValueError, match="Unknown source constant-inputs mode "
-                     "'zero'; valid: clip, mean"):
+                     "'zero'; valid: clip, mean, centre"):
     source.with_constant_inputs('zero')
 
 
@@ -202,6 +202,6 @@ def test_apgt_source_constants_option():
                    options={'source_constants': 'clip'})
   assert apgt.sources[0].constant_inputs == 'clip'
   with pytest.raises(ValueError, match='source_constants must be one of '
-                     "clip, mean, got 'zero'"):
+                     "clip, mean, centre, got 'zero'"):
     _setup('apgt', [0], sources=SOURCES[:1],
            options={'source_constants': 'zero'})

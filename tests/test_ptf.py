@@ -105,7 +105,7 @@ def test_bad_options():
   with pytest.raises(ValueError, match='at least one source'):
     _setup('ptf', [0], sources=[])
   with pytest.raises(ValueError, match="source_constants must be one of "
-                     "clip, mean, got 'x'"):
+                     "clip, mean, centre, got 'x'"):
     _setup('ptf', [0], sources=SOURCES, options={'source_constants': 'x'})
 
 

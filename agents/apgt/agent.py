@@ -81,6 +81,7 @@ class APGT(PPO):
         dim the target lacks.
     """
     super().__init__(task, seeds, config)
+    core.check_rollout_loop(self, 'APGT')
     self.options = core.options_from(APGTOptions, options, alpha=alpha)
     if not sources:
       raise ValueError('APGT needs at least one source (source_id, path).')

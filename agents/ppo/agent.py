@@ -99,9 +99,13 @@ class PPO(core.Agent):
     self.num_seeds = num_seeds = len(self.seeds)
     self._generators = [torch.Generator().manual_seed(s) for s in self.seeds]
     obs_dim, act_dim = task.obs_dim, task.act_dim
-    self.actor = networks.BatchedMLP(self._generators, obs_dim, act_dim,
-                                     cfg.hidden, cfg.num_layers,
-                                     out_gain=0.01)
+    # The tanh-softplus head's network gives the mean and the std's input.
+    heads = 2 if cfg.policy_head == 'tanh_softplus' else 1
+    self.actor = networks.BatchedMLP(self._generators, obs_dim,
+                                     heads * act_dim, cfg.hidden,
+                                     cfg.num_layers, out_gain=0.01)
+    # The Gaussian head's state-independent log std (kept, unused, with the
+    # tanh-softplus head, so that every checkpoint has the same keys).
     self.log_std = nn.Parameter(
         torch.full((num_seeds, 1, act_dim), float(cfg.init_log_std)))
     self.critic = networks.BatchedMLP(self._generators, obs_dim, 1,
@@ -110,8 +114,14 @@ class PPO(core.Agent):
     # foreach: one kernel per step for all parameters instead of ~10 small
     # ops per tensor, with the same numbers as the per-tensor loop
     # (tests/test_ppo.py); `fused=True` would round differently.
-    self.optimizer = torch.optim.Adam(self.parameters(), lr=cfg.learning_rate,
-                                      eps=cfg.adam_eps, foreach=True)
+    if cfg.loop == 'segments':
+      # Runs update at their own times: each steps its own Adam.
+      self.optimizer = networks.RunAdam(self.parameters(), cfg.learning_rate,
+                                        eps=cfg.adam_eps)
+    else:
+      self.optimizer = torch.optim.Adam(self.parameters(),
+                                        lr=cfg.learning_rate,
+                                        eps=cfg.adam_eps, foreach=True)
     self.obs_norm = RunningNormalizer(num_seeds, obs_dim)
     self.frozen = np.zeros(num_seeds, dtype=bool)
     self.num_updates = np.zeros(num_seeds, dtype=np.int64)
@@ -129,6 +139,10 @@ class PPO(core.Agent):
         'raw_final_obs': np.full(shape + (obs_dim,), np.nan),
     }
     self._t = 0
+    # The segments loop: steps stored per run, and which runs' segments
+    # ended at the last step (full, or at an episode's end).
+    self._seg_len = np.zeros(num_seeds, dtype=np.int64)
+    self._seg_ready = np.zeros(num_seeds, dtype=bool)
     self._pending = None
     self._last_next_obs = None
 
@@ -143,15 +157,29 @@ class PPO(core.Agent):
       obs = self.obs_norm.normalize(obs)
     return torch.as_tensor(obs, dtype=torch.float32)
 
+  def distribution(self, z):
+    """Mean [R, N, act_dim] and log std ([R, 1, act_dim] for the Gaussian
+    head, [R, N, act_dim] for the tanh-softplus head) on network inputs z."""
+    out = self.actor(z)
+    if self.config.policy_head == 'gaussian':
+      return out, self.log_std
+    a = self.task.act_dim
+    # The authors' head: mean tanh(.) (their action_clip is 1), std
+    # softplus(.) + 1e-9.
+    std = nn.functional.softplus(out[..., a:]) + 1e-9
+    return torch.tanh(out[..., :a]), torch.log(std)
+
   def value(self, obs) -> np.ndarray:
     """V of raw observations [R, B, obs_dim] -> [R, B]."""
     with torch.no_grad():
       return self.critic(self._normalize(obs)).squeeze(-1).double().numpy()
 
   def policy(self, obs):
-    """Mean [R, B, act_dim] and log std [R, 1, act_dim] on raw observations."""
+    """Mean [R, B, act_dim] and log std (see `distribution`) on raw
+    observations."""
     with torch.no_grad():
-      return self.actor(self._normalize(obs)), self.log_std.detach()
+      mean, log_std = self.distribution(self._normalize(obs))
+      return mean, log_std.detach()
 
   # -- acting ------------------------------------------------------------------
 
@@ -189,12 +217,12 @@ class PPO(core.Agent):
       self.obs_norm.update(obs, mask=~self.frozen)
     z = self._normalize(obs)
     with torch.no_grad():
-      mean = self.actor(z)
-      std = torch.exp(self.log_std)
+      mean, log_std = self.distribution(z)
+      std = torch.exp(log_std)
       noise = torch.stack([
           torch.randn(mean.shape[1:], generator=g) for g in self._generators])
       actions = mean + std * noise
-      log_prob = learning.gaussian_log_prob(mean, self.log_std, actions)
+      log_prob = learning.gaussian_log_prob(mean, log_std, actions)
       values = self.critic(z).squeeze(-1)
     self._pending = (obs, z.double().numpy(), actions.double().numpy(),
                      log_prob.double().numpy(), values.double().numpy())
@@ -207,7 +235,12 @@ class PPO(core.Agent):
       raise RuntimeError('observe() must follow act().')
     raw_obs, z, actions, log_prob, values = self._pending
     self._pending = None
-    t, buf = self._t, self._buf
+    buf = self._buf
+    if self.config.loop == 'segments':
+      # Each run writes at its own step of its own segment.
+      t = (self._seg_len, np.arange(self.num_seeds))
+    else:
+      t = self._t
     buf['raw_obs'][t] = raw_obs
     buf['obs'][t] = z
     buf['actions'][t] = actions
@@ -227,6 +260,10 @@ class PPO(core.Agent):
       buf['final_values'][t] = np.where(truncated, self.value(final), 0.0)
     self._last_next_obs = np.asarray(transition.next_obs, dtype=np.float64)
     self._t += 1
+    if self.config.loop == 'segments':
+      self._seg_len += 1
+      ended = np.asarray(transition.terminated | truncated).any(-1)
+      self._seg_ready = ended | (self._seg_len == self.config.rollout_length)
 
   # -- learning ----------------------------------------------------------------
 
@@ -240,23 +277,47 @@ class PPO(core.Agent):
     return self._t
 
   def rollout(self) -> Rollout:
-    """The stored rollout (complete when `rollout_step == rollout_length`)."""
+    """The stored rollout (complete when `rollout_step == rollout_length`).
+
+    In the segments loop each run's segment fills its first steps, and the
+    steps past its end are zero (zero rewards and values, no episode end):
+    their TD errors are 0, and the segment's own end (an episode end, or a
+    bootstrap from V of the next observation) closes every sum over it.
+    """
     buf = self._buf
-    next_values = np.empty_like(buf['values'])
-    next_values[:-1] = buf['values'][1:]
-    next_values[-1] = self.value(self._last_next_obs)
-    next_values = np.where(buf['truncated'], buf['final_values'], next_values)
+    values, rewards = buf['values'], buf['rewards']
     terminated, truncated = buf['terminated'], buf['truncated']
+    last_value = self.value(self._last_next_obs)
+    next_values = np.empty_like(values)
+    if self.config.loop == 'segments':
+      valid = self.segment_mask()
+      values, rewards = values * valid, rewards * valid
+      terminated, truncated = terminated & valid, truncated & valid
+      next_values[:-1] = values[1:]
+      next_values[-1] = 0.0
+      # V(s') after each run's last step: the next observation's.
+      runs = np.arange(self.num_seeds)
+      next_values[np.maximum(self._seg_len - 1, 0), runs] = last_value
+    else:
+      next_values[:-1] = values[1:]
+      next_values[-1] = last_value
+    next_values = np.where(truncated, buf['final_values'], next_values)
     if not self.config.bootstrap_truncation:
       # The time limit counts as terminal: nothing is bootstrapped there.
       terminated, truncated = terminated | truncated, np.zeros_like(truncated)
     return Rollout(
         raw_obs=buf['raw_obs'], obs=buf['obs'], actions=buf['actions'],
-        log_prob=buf['log_prob'], values=buf['values'],
-        next_values=next_values, rewards=buf['rewards'],
+        log_prob=buf['log_prob'], values=values,
+        next_values=next_values, rewards=rewards,
         terminated=terminated, truncated=truncated,
         raw_final_obs=buf['raw_final_obs'],
         raw_next_obs=self._last_next_obs)
+
+  def segment_mask(self) -> np.ndarray:
+    """[T, R, B] bool: the stored steps of each run's segment (segments
+    loop)."""
+    steps = np.arange(self.config.rollout_length)[:, None, None]
+    return steps < self._seg_len[None, :, None]
 
   # -- hooks for agents built on PPO --------------------------------------------
 
@@ -288,6 +349,8 @@ class PPO(core.Agent):
 
   def update(self) -> Optional[Dict[str, np.ndarray]]:
     cfg = self.config
+    if cfg.loop == 'segments':
+      return self._update_segments()
     if self._t < cfg.rollout_length:
       return None
     rollout = self.rollout()
@@ -338,8 +401,7 @@ class PPO(core.Agent):
         # The sum of per-run losses: each run's parameters get the gradient
         # of its own loss alone.
         per_seed.sum().backward()
-        grad_norm = networks.per_seed_grad_clip_(self.parameters(),
-                                                 cfg.max_grad_norm)
+        grad_norm = self._clip_gradients()
         self.optimizer.step()
         with torch.no_grad():
           log_ratio = new_log_prob - mb['log_prob']
@@ -357,6 +419,77 @@ class PPO(core.Agent):
     self._t = 0
     return {k: torch.stack(v).mean(0).double().numpy()
             for k, v in stats.items()}
+
+  def _clip_gradients(self) -> torch.Tensor:
+    """Clips each run's gradient to `max_grad_norm` (0: no clip); norms."""
+    if self.config.max_grad_norm > 0:
+      return networks.per_seed_grad_clip_(self.parameters(),
+                                          self.config.max_grad_norm)
+    grads = [p.grad for p in self.parameters() if p.grad is not None]
+    return torch.sqrt(sum(g.pow(2).flatten(1).sum(1) for g in grads))
+
+  def _update_segments(self):
+    """The authors' update (`alg/PPO.py`): one actor and one critic step on
+    each ended segment, for the runs whose segment ended.
+
+    The critic's target is the segment's discounted return, bootstrapped
+    from V(s') after its last step unless that step was terminal: GAE with
+    lambda = 1, which the `authors` protocol sets; the actor's advantage is
+    that return minus V(s), not standardised (`norm_adv` False there). The
+    authors take the actor step, then the critic step, with two Adams; the
+    critic's loss does not depend on the actor, and Adam is per parameter,
+    so one step of one Adam on the sum of the losses is the same update.
+    Their ratio is taken per action dim, ours of the whole action (its log
+    probability summed over the dims); at their one step both ratios are 1.
+    """
+    cfg = self.config
+    ready = self._seg_ready & ~self.frozen
+    if not self._seg_ready.any():
+      return None
+    rollout = self.rollout()
+    advantages, returns = self.advantages(rollout)
+    valid = torch.as_tensor(self.segment_mask()[..., 0].T, dtype=torch.float32)
+    count = valid.sum(1).clamp(min=1.0)
+
+    def flat(x):  # [T, R, 1, ...] -> [R, T, ...]
+      return torch.as_tensor(np.moveaxis(x, 0, 1)[:, :, 0],
+                             dtype=torch.float32)
+
+    def masked_mean(x):  # [R, T] -> [R], over each run's segment.
+      return (x * valid).sum(1) / count
+
+    buf = self._buf
+    obs = flat(buf['obs'])
+    mean, log_std = self.distribution(obs)
+    new_log_prob = learning.gaussian_log_prob(mean, log_std,
+                                              flat(buf['actions']))
+    adv = flat(advantages)
+    old_log_prob = flat(buf['log_prob'])
+    ratio = torch.exp(new_log_prob - old_log_prob)
+    pg_loss = masked_mean(torch.maximum(
+        -adv * ratio,
+        -adv * torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef)))
+    v_loss = masked_mean(
+        0.5 * (self.critic(obs).squeeze(-1) - flat(returns)).pow(2))
+    entropy = learning.gaussian_entropy(log_std)
+    entropy = masked_mean(entropy.expand_as(valid))
+    per_seed = pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
+    mask = torch.as_tensor(ready)
+    self.optimizer.zero_grad()
+    # Runs that do not update contribute nothing and are not stepped.
+    (per_seed * mask).sum().backward()
+    grad_norm = self._clip_gradients()
+    self.optimizer.step(mask)
+    self.num_updates += ready
+    self._seg_len[self._seg_ready] = 0
+    self._seg_ready[:] = False
+    nan = torch.full_like(pg_loss, float('nan'))
+
+    def shown(x):  # Metrics of the runs that updated; NaN for the others.
+      return torch.where(mask, x.detach(), nan).double().numpy()
+    return {'losses/policy': shown(pg_loss), 'losses/value': shown(v_loss),
+            'losses/entropy': shown(entropy), 'losses/grad_norm':
+            shown(grad_norm), 'updated': ready.astype(np.float64)}
 
   # -- freezing ---------------------------------------------------------------
 

@@ -6,6 +6,10 @@ from typing import Any, Mapping
 from hetero_suite import checks
 
 
+LOOPS = ('rollout', 'segments')
+POLICY_HEADS = ('gaussian', 'tanh_softplus')
+
+
 @dataclasses.dataclass(frozen=True)
 class PPOConfig:
   """Hyperparameters of PPO, shared by every method built on it.
@@ -23,7 +27,7 @@ class PPOConfig:
     clip_coef: PPO's ratio clip.
     vf_coef: weight of the critic's loss.
     ent_coef: weight of the entropy bonus.
-    max_grad_norm: per-run gradient norm clip.
+    max_grad_norm: per-run gradient norm clip; 0: none (the authors').
     hidden: hidden units per layer (Table II: 64).
     num_layers: linear layers per network (Table II: 3).
     init_log_std: initial log standard deviation of the policy.
@@ -33,6 +37,17 @@ class PPOConfig:
       observation (True), or count the time limit as terminal (False; one
       reading of the paper's "the RL process ... will terminate when its
       moving steps exceed a fixed number").
+    loop: when a run learns and from what. 'rollout' (CleanRL's): every
+      `rollout_length` steps of its `num_envs` envs, `update_epochs` passes
+      of `num_minibatches` minibatches. 'segments' (the PTF authors'
+      `run/run_ppo.py`, which the paper's comparison runs on): each run
+      updates on its own segment, which ends after `rollout_length` steps
+      (the authors' `batch_size`, the paper's M) or at its episode's end,
+      whichever comes first, with one gradient step; one env per run, runs
+      updating at their own times (`networks.RunAdam`).
+    policy_head: 'gaussian' (a mean from the network and a state-
+      independent log std, CleanRL's) or 'tanh_softplus' (the authors':
+      mean tanh(.) and std softplus(.) + 1e-9, both from the network).
   """
 
   num_envs: int = 8
@@ -53,6 +68,8 @@ class PPOConfig:
   norm_obs: bool = True
   norm_adv: bool = True
   bootstrap_truncation: bool = True
+  loop: str = 'rollout'
+  policy_head: str = 'gaussian'
 
   def __post_init__(self):
     for name in ('num_envs', 'rollout_length', 'update_epochs',
@@ -71,6 +88,20 @@ class PPOConfig:
     if self.learning_rate <= 0 or self.clip_coef <= 0:
       raise ValueError('learning_rate and clip_coef must be positive, got '
                        f'{self.learning_rate}, {self.clip_coef}.')
+    for name, valid in (('loop', LOOPS), ('policy_head', POLICY_HEADS)):
+      if getattr(self, name) not in valid:
+        raise ValueError(f'PPOConfig.{name} must be one of '
+                         f'{", ".join(valid)}, got {getattr(self, name)!r}.')
+    if self.max_grad_norm < 0:
+      raise ValueError(f'PPOConfig.max_grad_norm must be >= 0 (0: no clip), '
+                       f'got {self.max_grad_norm}.')
+    if self.loop == 'segments':
+      # The authors' loop: one env per run and one step per segment.
+      for name in ('num_envs', 'update_epochs', 'num_minibatches'):
+        if getattr(self, name) != 1:
+          raise ValueError(f"PPOConfig.{name} must be 1 with loop "
+                           f"'segments' (one env per run, one gradient step "
+                           f'per segment), got {getattr(self, name)}.')
 
   @classmethod
   def from_any(cls, config: Any = None, **overrides) -> 'PPOConfig':

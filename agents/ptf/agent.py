@@ -110,6 +110,7 @@ class PTF(PPO):
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     super().__init__(task, seeds, config)
+    core.check_rollout_loop(self, 'PTF')
     self.options = core.options_from(PTFOptions, options)
     if not sources:
       raise ValueError('PTF needs at least one source (source_id, path).')
