@@ -1,21 +1,28 @@
 """A verdict on every claim of the paper's Sec. IV, from the four experiments.
 
     python -m launch.claims WORKDIR_OR_REPORT.json ... [--out=DIR]
+        [--bootstrap=paired]
+    python -m launch.claims --references      # every shipped protocol's
 
-The inputs are the reports (or workdirs) of reacher3, reacher4, insert3 and
-insert4. Each claim compares a method with PPO on one of the paper's tables
-(III: the four reacher tasks; IV: the four insert tasks) in one phase, the
-paper's way: success averaged over the table's four tasks, each task's
-value the mean over its runs. The 95% interval of the difference is a
-stratified bootstrap: in every resample each method's runs are drawn with
-replacement within each task, independently (`stats.stratified_mean_diff`).
-A claim is reproduced where the interval lies on the claimed side of 0, and
+The inputs are the reports (or workdirs, or `ref:NAME`s) of reacher3,
+reacher4, insert3 and insert4. Each claim compares a method with PPO on one
+of the paper's tables (III: the four reacher tasks; IV: the four insert
+tasks) in one phase, the paper's way: success averaged over the table's
+four tasks, each task's value the mean over its runs. The 95% interval of
+the difference is a stratified bootstrap (`stats.stratified_mean_diff`):
+paired by default (every resample draws the same run indices for both
+methods within each task, since run k of every method shares seed k), or
+unpaired (`--bootstrap=unpaired`: each method's runs independently). A
+claim is reproduced where the interval lies on the claimed side of 0, and
 not reproduced where it lies on the other side ("the opposite") or holds 0
-("no difference"); a group of claims
+("no difference"); a cell where the paper's own table shows no difference
+in the claimed direction is not counted as a claim. A group of claims
 (e.g. "alpha 0.25, 0.5, 0.75 beat PPO") is partly reproduced where only
 some of its members are. Source selection is judged on the shares of the
 phase that holds episode 500 (the paper: the right source "within about 500
-episodes"), as point estimates over all runs' updates.
+episodes"), as point estimates over all runs' updates. Then every cell of
+Tables III and IV is judged by effect size, the paper's difference beside
+ours (`launch.effects`).
 """
 
 import json
@@ -27,6 +34,7 @@ import numpy as np
 
 import baselines
 from hetero_suite import atomic
+from launch import effects
 from launch import results as results_lib
 from launch import stats
 
@@ -45,46 +53,51 @@ CLAIMS = (
 SELECTION_METHOD = 'apgt_a0.5'
 
 
-def _per_run(results, method, targets, phase):
-  by_key = {(r['target'], r['method']): r for r in results}
-  missing = [t for t in targets if (t, method) not in by_key]
-  if missing:
-    raise ValueError(f'No {method} runs for {", ".join(missing)}; give the '
-                     'reports of all four experiments.')
-  return [np.asarray(by_key[(t, method)]['phases']['success_per_run'])[
-      :, phase] for t in targets]
+NOT_CLAIMED = "not claimed: the paper's table shows no such difference"
 
 
-def judge(results):
-  """Rows {claim, table, phase, method, difference, ci95, verdict}."""
+def judge(results, paired=True):
+  """Rows {claim, table, phase, method, paper, difference, ci95, verdict};
+  `paper` is the paper's own difference from PPO in that cell."""
   rows = []
+  tables = baselines.paper_tables()
   for claim, methods, sign, phases in CLAIMS:
     for table, targets in TABLES.items():
+      paper_ppo = np.asarray(tables[table]['rows']['ppo']['success'])
       for phase in phases:
-        ppo = _per_run(results, 'ppo', targets, PHASES[phase])
+        k = PHASES[phase]
+        ppo = effects._per_run(results, 'ppo', targets, k)  # pylint: disable=protected-access
         for method in methods:
-          ours = _per_run(results, method, targets, PHASES[phase])
-          diff, lo, hi = stats.stratified_mean_diff(ours, ppo)
-          if (lo > 0 if sign > 0 else hi < 0):
+          ours = effects._per_run(results, method, targets, k)  # pylint: disable=protected-access
+          diff, lo, hi = stats.stratified_mean_diff(ours, ppo, paired=paired)
+          paper = round(float(tables[table]['rows'][method]['success'][k]
+                              - paper_ppo[k]), 4)
+          if sign * paper <= effects.NO_DIFFERENCE:
+            verdict = NOT_CLAIMED
+          elif (lo > 0 if sign > 0 else hi < 0):
             verdict = 'reproduced'
           elif lo > 0 or hi < 0:
             verdict = 'not reproduced: the opposite'
           else:
             verdict = 'not reproduced: no difference'
           rows.append({'claim': claim, 'table': table, 'phase': phase,
-                       'method': method, 'difference': diff, 'ci95': [lo, hi],
+                       'method': method, 'paper': paper,
+                       'difference': diff, 'ci95': [lo, hi],
                        'verdict': verdict})
   return rows
 
 
 def group_verdicts(rows):
-  """{(claim, table): reproduced / partly / not reproduced}."""
+  """{(claim, table): reproduced / partly / not reproduced}, over the cells
+  the paper's table claims."""
   out = {}
   for row in rows:
-    out.setdefault((row['claim'], row['table']), []).append(
-        row['verdict'] == 'reproduced')
-  return {k: ('reproduced' if all(v) else 'partly' if any(v) else
-              'not reproduced') for k, v in out.items()}
+    out.setdefault((row['claim'], row['table']), [])
+    if row['verdict'] != NOT_CLAIMED:
+      out[(row['claim'], row['table'])].append(row['verdict'] == 'reproduced')
+  return {k: ('not claimed' if not v else 'reproduced' if all(v) else
+              'partly' if any(v) else 'not reproduced')
+          for k, v in out.items()}
 
 
 def selection(results, episodes_at=500):
@@ -106,12 +119,13 @@ def selection(results, episodes_at=500):
   return rows
 
 
-def markdown(rows, groups, selection_rows):
-  lines = ['| claim | table | phase | method | difference [95% CI] | '
-           'verdict |', '|---|---|---|---|---:|---|']
+def markdown(rows, groups, selection_rows, cells, paired=True):
+  """The claims, their groups, the selection, and the cell-by-cell table."""
+  lines = ['| claim | table | phase | method | paper | ours [95% CI] | '
+           'verdict |', '|---|---|---|---|---:|---:|---|']
   for r in rows:
     lines.append(f'| {r["claim"]} | {r["table"]} | {r["phase"]} | '
-                 f'{r["method"]} | {r["difference"]:+.3f} '
+                 f'{r["method"]} | {r["paper"]:+.2f} | {r["difference"]:+.3f} '
                  f'[{r["ci95"][0]:+.3f}, {r["ci95"][1]:+.3f}] | '
                  f'{r["verdict"]} |')
   lines += ['', '| claim | table | verdict |', '|---|---|---|']
@@ -121,30 +135,84 @@ def markdown(rows, groups, selection_rows):
             '| target | right sources | share | verdict |', '|---|---|---:|---|']
   lines += [f'| {s["target"]} | {", ".join(s["right_sources"])} | '
             f'{s["share"]:.2f} | {s["verdict"]} |' for s in selection_rows]
-  return '\n'.join(lines) + '\n'
+  lines += ['', effects.markdown(cells, paired)]
+  return '\n'.join(lines)
+
+
+def claims_of(inputs, paired=True):
+  """(markdown, json data) of the claims judged on `inputs`.
+
+  Raises:
+    ValueError: for inputs that are not reports, or lack an experiment.
+  """
+  results = [r for path in results_lib.resolve_inputs(inputs)
+             for r in results_lib.load_input(path)[1]]
+  protocols = sorted({str(r.get('protocol')) for r in results})
+  rows = judge(results, paired)
+  cells = effects.cells(results, paired)
+  chosen = selection(results)
+  text = (f'Protocol: {", ".join(protocols)}; bootstrap: '
+          f'{"paired" if paired else "unpaired"}.\n\n'
+          + markdown(rows, group_verdicts(rows), chosen, cells, paired))
+  return text, {'protocols': protocols, 'paired': paired, 'claims': rows,
+                'selection': chosen, 'cells': cells}
+
+
+def shipped_inputs():
+  """{protocol: [ref: names of its four experiments]} for every protocol
+  whose reference scores are shipped."""
+  experiments = dict.fromkeys(e for t in baselines.paper_tables().values()
+                              for e in t['experiments'])
+  out = {}
+  for protocol in ('paper', 'gae', 'authors'):
+    paths = []
+    for experiment in experiments:
+      try:
+        path = results_lib.reference_path(experiment, protocol)
+      except ValueError:
+        break
+      with open(path) as f:
+        if {r.get('protocol') for r in json.load(f)['results']} != {protocol}:
+          break
+      paths.append(path)
+    else:
+      out[protocol] = paths
+  return out
+
+
+def _write(out, stem, text, data):
+  os.makedirs(out, exist_ok=True)
+  with atomic.atomic_open(os.path.join(out, stem + '.md'), 'w') as f:
+    f.write(text)
+  with atomic.atomic_open(os.path.join(out, stem + '.json'), 'w') as f:
+    json.dump(data, f, indent=1)
 
 
 def main(argv):
   inputs = argv[1:]
-  if not inputs:
-    raise SystemExit('error: give the reports or workdirs of reacher3, '
-                     'reacher4, insert3 and insert4.')
+  paired = flags.FLAGS.bootstrap == 'paired'
   try:
-    results = [r for path in results_lib.resolve_inputs(inputs)
-               for r in results_lib.load_input(path)[1]]
-    rows = judge(results)
-    text = markdown(rows, group_verdicts(rows), selection(results))
+    if flags.FLAGS.references:
+      for protocol, paths in shipped_inputs().items():
+        text, data = claims_of(paths, paired)
+        _write(flags.FLAGS.out, f'claims_{protocol}', text, data)
+        print(f'# {protocol} protocol\n\n{text}')
+      return
+    if not inputs:
+      raise SystemExit('error: give the reports or workdirs of reacher3, '
+                       'reacher4, insert3 and insert4, or --references.')
+    text, data = claims_of(inputs, paired)
   except (ValueError, KeyError, OSError) as err:
     raise SystemExit(f'error: {err}') from None
-  out = flags.FLAGS.out
-  os.makedirs(out, exist_ok=True)
-  with atomic.atomic_open(os.path.join(out, 'claims.md'), 'w') as f:
-    f.write(text)
-  with atomic.atomic_open(os.path.join(out, 'claims.json'), 'w') as f:
-    json.dump({'claims': rows, 'selection': selection(results)}, f, indent=1)
+  _write(flags.FLAGS.out, 'claims', text, data)
   print(text)
 
 
 if __name__ == '__main__':
   flags.DEFINE_string('out', '.', 'Where claims.md and claims.json go.')
+  flags.DEFINE_enum('bootstrap', 'paired', ['paired', 'unpaired'],
+                    'Resample runs k of both methods together (they share '
+                    'seed k) or each method\'s runs independently.')
+  flags.DEFINE_bool('references', False, 'Judge every protocol whose '
+                    'reference scores are shipped, into claims_<protocol>.md.')
   app.run(main)

@@ -76,36 +76,48 @@ def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
 
 
 def stratified_mean_diff(a_by_task, b_by_task, reps=2000, confidence=0.95,
-                         seed=0):
+                         seed=0, paired=False):
   """Task-averaged mean of a minus that of b, with a stratified bootstrap.
 
   As the paper's tables: each task's value is the mean over its runs, and
-  the tasks are averaged with equal weight. Every resample draws each
-  method's runs with replacement within each task, independently.
+  the tasks are averaged with equal weight. Every resample draws runs with
+  replacement within each task: each method's independently, or, `paired`,
+  the same run indices for both (runs k of the two methods share a seed,
+  so their environments' draws are the same: the differences of paired
+  runs are resampled).
 
   Args:
-    a_by_task, b_by_task: one [runs] array per task, in the same task order.
+    a_by_task, b_by_task: one [runs] array per task, in the same task order
+      (and, `paired`, the same runs in the same order).
 
   Returns:
     (difference, lo, hi).
+
+  Raises:
+    ValueError: for other tasks, a task without runs, or, `paired`, a task
+      whose two methods have other numbers of runs.
   """
   if len(a_by_task) != len(b_by_task) or not len(a_by_task):
     raise ValueError(f'Need the same tasks for both, got {len(a_by_task)} '
                      f'and {len(b_by_task)}.')
+  a_by_task = [np.asarray(a, dtype=np.float64) for a in a_by_task]
+  b_by_task = [np.asarray(b, dtype=np.float64) for b in b_by_task]
+  if any(not len(x) for x in a_by_task + b_by_task):
+    raise ValueError('A task has no runs.')
+  if paired and any(len(a) != len(b) for a, b in zip(a_by_task, b_by_task,
+                                                      strict=True)):
+    raise ValueError('A paired bootstrap needs the same runs of both methods '
+                     f'per task, got {[len(a) for a in a_by_task]} and '
+                     f'{[len(b) for b in b_by_task]}.')
   rng = np.random.default_rng(seed)
-
-  def resampled_means(groups):
-    means = []
-    for runs in groups:
-      runs = np.asarray(runs, dtype=np.float64)
-      if not len(runs):
-        raise ValueError('A task has no runs.')
-      means.append(runs[rng.integers(0, len(runs), (reps, len(runs)))].mean(1))
-    return np.mean(means, axis=0)
-
+  diffs = np.zeros(reps)
+  for a, b in zip(a_by_task, b_by_task, strict=True):
+    idx_a = rng.integers(0, len(a), (reps, len(a)))
+    idx_b = idx_a if paired else rng.integers(0, len(b), (reps, len(b)))
+    diffs += a[idx_a].mean(1) - b[idx_b].mean(1)
+  diffs /= len(a_by_task)
   point = (np.mean([np.mean(a) for a in a_by_task])
            - np.mean([np.mean(b) for b in b_by_task]))
-  diffs = resampled_means(a_by_task) - resampled_means(b_by_task)
   alpha = (1 - confidence) / 2
   lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
   return float(point), float(lo), float(hi)

@@ -1,0 +1,123 @@
+"""The paper's Tables III and IV judged cell by cell, by effect size.
+
+For every cell where the paper's table shows a method differing from PPO
+(each alpha of the proposed agent, and PTF, in each of the five phases) our
+difference (the method's success minus PPO's, averaged over the table's
+four tasks, each task's value the mean over its runs) is set beside the
+paper's (its method row minus its PPO row), with a 95% stratified
+bootstrap interval (`stats.stratified_mean_diff`; paired by default: run k
+of every method shares seed k):
+- "at the paper's size": the paper's difference lies inside our interval;
+- "same direction, smaller" or "same direction, larger": the interval
+  excludes both 0 and the paper's value, on the paper's side of 0;
+- "no difference": the interval holds 0 but not the paper's value;
+- "opposite": the interval excludes 0, on the other side.
+A cell whose paper difference is within `NO_DIFFERENCE` of 0 (the tables
+round to 0.01) shows no difference: it is judged "no difference, as the
+paper" where our interval holds 0, and "a difference the paper does not
+show" where it excludes 0.
+"""
+
+import numpy as np
+
+import baselines
+from launch import stats
+
+METHODS = ('apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1', 'ptf')
+PHASES = (20, 40, 60, 80, 100)
+# A paper difference this small shows none (two cells rounded to 0.01).
+NO_DIFFERENCE = 0.02
+AT_SIZE = "at the paper's size"
+
+
+def verdict(paper, lo, hi):
+  """The effect-size verdict of one cell (see the module docstring)."""
+  holds_zero = lo <= 0 <= hi
+  if abs(paper) <= NO_DIFFERENCE:
+    return ('no difference, as the paper' if holds_zero else
+            'a difference the paper does not show')
+  if lo <= paper <= hi:
+    return AT_SIZE
+  if holds_zero:
+    return 'no difference'
+  if (lo > 0) != (paper > 0):
+    return 'opposite'
+  # The interval lies on the paper's side of 0, and not over its value.
+  return ('same direction, smaller' if max(abs(lo), abs(hi)) < abs(paper)
+          else 'same direction, larger')
+
+
+def _per_run(results, method, targets, phase):
+  by_key = {(r['target'], r['method']): r for r in results}
+  missing = [t for t in targets if (t, method) not in by_key]
+  if missing:
+    raise ValueError(f'No {method} runs for {", ".join(missing)}; give the '
+                     'reports of all four experiments of the table.')
+  return [np.asarray(by_key[(t, method)]['phases']['success_per_run'])[
+      :, phase] for t in targets]
+
+
+def cells(results, paired=True):
+  """Rows {table, phase, method, paper, ours, ci95, verdict}, for every
+  table whose four targets the results hold, and every method they hold
+  there beside PPO."""
+  rows = []
+  have = {(r['target'], r['method']) for r in results}
+  for table, spec in baselines.paper_tables().items():
+    targets = spec['targets']
+    if not all((t, 'ppo') in have for t in targets):
+      continue
+    paper_ppo = np.asarray(spec['rows']['ppo']['success'])
+    for method in METHODS:
+      if not all((t, method) in have for t in targets):
+        continue
+      # Rounded as the tables are: 0.97 - 0.99 is -0.02, not -0.020...02.
+      paper = (np.asarray(spec['rows'][method]['success'])
+               - paper_ppo).round(4)
+      for k, phase in enumerate(PHASES):
+        ours, lo, hi = stats.stratified_mean_diff(
+            _per_run(results, method, targets, k),
+            _per_run(results, 'ppo', targets, k), paired=paired)
+        rows.append({'table': table, 'phase': phase, 'method': method,
+                     'paper': float(paper[k]), 'ours': ours,
+                     'ci95': [lo, hi],
+                     'verdict': verdict(float(paper[k]), lo, hi)})
+  if not rows:
+    raise ValueError('The inputs hold no table\'s four targets with PPO; '
+                     'give the reports of reacher3 and reacher4 (Table III) '
+                     'or insert3 and insert4 (Table IV).')
+  return rows
+
+
+def summary(rows):
+  """{table: (cells at the paper's size, cells where the paper shows a
+  difference, all cells)}."""
+  out = {}
+  for row in rows:
+    at, shown, total = out.get(row['table'], (0, 0, 0))
+    differs = abs(row['paper']) > NO_DIFFERENCE
+    out[row['table']] = (at + (row['verdict'] == AT_SIZE), shown + differs,
+                         total + 1)
+  return out
+
+
+def markdown(rows, paired=True):
+  """Per table: each cell, the paper's difference beside ours."""
+  lines = []
+  for table, (at, shown, total) in summary(rows).items():
+    lines += [f'### Table {table}, cell by cell', '',
+              f'{at} of the {shown} cells where the paper shows a difference '
+              f'from PPO reproduce at its size ({total} cells in all).', '',
+              '| method | phase | paper | ours [95% CI] | verdict |',
+              '|---|---:|---:|---:|---|']
+    for r in rows:
+      if r['table'] == table:
+        lines.append(f'| {r["method"]} | {r["phase"]}% | {r["paper"]:+.2f} | '
+                     f'{r["ours"]:+.3f} [{r["ci95"][0]:+.3f}, '
+                     f'{r["ci95"][1]:+.3f}] | {r["verdict"]} |')
+    lines.append('')
+  lines.append('Success minus PPO\'s, averaged over the table\'s four tasks; '
+               '95% stratified bootstrap, '
+               + ('paired (run k of each method shares seed k).' if paired
+                  else 'unpaired (each method\'s runs drawn independently).'))
+  return '\n'.join(lines) + '\n'
