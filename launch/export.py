@@ -87,7 +87,8 @@ def export_sources(workdir, experiment, out_dir, command):
     index[target] = {'task': target, 'file': file_name,
                      'seed': agent.seeds[k], 'eval_success': float(success),
                      'eval_return': float(returns),
-                     'episodes': experiment.config.episodes}
+                     'episodes': experiment.config.episodes,
+                     'time_limit': experiment.config.time_limit}
     print(f'source {target}: seed {agent.seeds[k]}, deterministic success '
           f'{success:.2f} -> {os.path.join(out_dir, file_name)}')
   with atomic.atomic_open(index_path, 'w') as f:

@@ -20,7 +20,8 @@ _BAND = ('shaded: 95% interval of the mean over runs (mean ± 1.96 standard '
          'errors); curves are moving averages over 2% of the episodes')
 
 
-def _pyplot():
+def pyplot():
+  """matplotlib.pyplot on the Agg backend (no display needed)."""
   import matplotlib  # pylint: disable=import-outside-toplevel
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
@@ -42,15 +43,16 @@ def _is_ppo(method):
   return method.split(' [')[0] == 'ppo'
 
 
-def _save(fig, path):
+def save(fig, path):
+  """Writes `fig` as a PNG atomically and closes it."""
   with atomic.atomic_open(path, 'wb') as f:
     fig.savefig(f, format='png', dpi=_DPI, bbox_inches='tight')
-  _pyplot().close(fig)
+  pyplot().close(fig)
 
 
 def plot_curves(curves, path):
   """curves: {target: {method: (returns [R, E], success [R, E])}}."""
-  plt = _pyplot()
+  plt = pyplot()
   targets = sorted(curves)
   fig, axes = plt.subplots(len(targets), 2, figsize=(10, 3.0 * len(targets)),
                            squeeze=False)
@@ -81,12 +83,12 @@ def plot_curves(curves, path):
                         bbox_to_anchor=(1.02, 0.5), frameon=False)
   fig.text(0.01, 0.0, _BAND, fontsize=8, va='top')
   fig.tight_layout()
-  _save(fig, path)
+  save(fig, path)
 
 
 def plot_selection(selection, path):
   """selection: {(target, method): (sources, shares [E, S])}."""
-  plt = _pyplot()
+  plt = pyplot()
   targets = sorted({t for t, _ in selection})
   by_target = {t: sorted(m for u, m in selection if u == t) for t in targets}
   cols = max(len(m) for m in by_target.values())
@@ -124,4 +126,4 @@ def plot_selection(selection, path):
            'goal); shares are moving averages over 5% of the episodes',
            fontsize=8, va='top')
   fig.tight_layout()
-  _save(fig, path)
+  save(fig, path)

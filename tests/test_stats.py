@@ -24,3 +24,27 @@ def test_stratified_resampling_stays_within_tasks():
   # Task 0 scores all 0, task 1 all 1: any within-task resample has IQM 0.5.
   scores = np.stack([np.zeros(6), np.ones(6)], axis=1)
   assert stats.stratified_bootstrap_ci(scores) == (0.5, 0.5)
+
+
+def test_mean_iqm_over_tasks_hand_worked():
+  # Task IQMs: [0, 1, 1, 1] -> the middle two, 1.0; [0, 0, 0, 4] -> 0.0.
+  point, lo, hi = stats.mean_iqm([[0, 1, 1, 1], [0, 0, 0, 4]])
+  assert point == 0.5 and lo <= point <= hi
+  assert stats.mean_iqm([[0.3] * 4, [0.7] * 6]) == (0.5, 0.5, 0.5)
+
+
+def test_probability_of_improvement_hand_worked():
+  # Task 1: x always above y: 1. Task 2: x = [1, 0], y = [1, 1]: pairs
+  # (1,1) tie 0.5, (1,1) 0.5, (0,1) 0, (0,1) 0 -> 0.25. Mean 0.625.
+  p, lo, hi = stats.probability_of_improvement([[2, 3], [1, 0]],
+                                               [[0, 1], [1, 1]])
+  assert p == pytest.approx(0.625) and lo <= p <= hi
+  assert stats.probability_of_improvement([[1.0] * 3], [[1.0] * 3]) == (
+      0.5, 0.5, 0.5)
+
+
+def test_performance_profile_hand_worked():
+  profile = stats.performance_profile([[0.1, 0.5, 0.9, 1.0], [0.0, 1.0]],
+                                      [0.0, 0.5, 0.95])
+  # Task 1: 4/4, 2/4, 1/4 above; task 2: 1/2, 1/2, 1/2.
+  np.testing.assert_allclose(profile, [0.75, 0.5, 0.375])
