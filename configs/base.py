@@ -2,6 +2,33 @@
 
 Override any field on the command line:
     python -m launch.run --config=configs/insert4.py --config.num_seeds=5
+
+Two of the benchmark's own free choices change what it says about the
+paper's method: which source models a protocol uses, and how a source sees
+the state dims it never saw vary (`apgt.source_constants`). Both are
+decided by criteria that are not the transfer gain, written here before
+the transfer runs that apply them:
+- Sources: a protocol uses the shipped set (`baselines/sources/`, trained
+  under GAE; `baselines/sources/paper/`, under the paper protocol) whose
+  critics explain the most variance of their own returns: the mean over
+  its sources of `quality.own.critic_explained_variance` in its
+  `sources.json` (`python -m launch.sources_quality`; eq. (12) uses
+  nothing of a source but its critic), among the sets whose every source
+  reaches a deterministic success of at least 0.8 on its own task.
+  Measured, the GAE set explains 0.82 on average (0.64-0.92) and the paper
+  set 0.58 (0.34-0.80), both above 0.8 in success: the criterion picks the
+  GAE-trained set for both protocols. The paper protocol's default
+  (`sources_dir` empty) still points at `baselines/sources/paper/` until
+  the reference scores are regenerated under the new defaults, so that the
+  shipped scores match the defaults that made them; until then
+  `--config.sources_dir=baselines/sources` selects the chosen set.
+- Input rule: the default is the rule under which apgt_a0.5 (20 runs, the
+  chosen sources, the default protocol) selects the paper's right sources
+  (G1 for g, G1 or G4 for g': Figs. 9, 13, 17 and 21) with a share above
+  0.5 in the phase holding episode 500 on the most of the eight targets of
+  Tables III and IV (`launch.claims`' selection rows); a tie goes to the
+  higher mean share over the eight, and a tie in that to 'clip', the
+  literal rule.
 """
 
 import ml_collections
