@@ -156,9 +156,10 @@ AgentFactory = Callable[..., Agent]
 
 
 def check_rollout_loop(agent, name: str) -> None:
-  """Refuses a transfer agent on PPO's segments loop (the `authors`
-  protocol), which only PPO itself runs so far: its hooks see whole
-  rollouts of every run at once, not each run's own segments.
+  """Refuses an agent built on PPO on its segments loop (the `authors`
+  protocol) where it has not been made to run there: its hooks would see
+  whole rollouts of every run at once, not each run's own segment (PPO and
+  APGT run there; PTF does not yet).
 
   Raises:
     ValueError: naming the agent and the loop.
@@ -166,7 +167,7 @@ def check_rollout_loop(agent, name: str) -> None:
   if agent.config.loop != 'rollout':
     raise ValueError(f"{name} runs on PPO's 'rollout' loop only, got loop "
                      f"{agent.config.loop!r} (the authors protocol runs PPO "
-                     'alone so far).')
+                     'and APGT so far).')
 
 
 def accepts(factory: AgentFactory, name: str) -> bool:

@@ -56,6 +56,15 @@ class BatchedMLP(nn.Module):
     return torch.baddbmm(last.bias, x, last.weight)
 
 
+  def forward_runs(self, x, runs):
+    """The networks of the runs `runs` [U] alone: x [U, N, in] -> [U, N,
+    out] (a run's archive under its own critic, say)."""
+    *hidden, last = self.layers
+    for layer in hidden:
+      x = torch.relu(torch.baddbmm(layer.bias[runs], x, layer.weight[runs]))
+    return torch.baddbmm(last.bias[runs], x, last.weight[runs])
+
+
 def per_seed_grad_clip_(parameters, max_norm: float) -> torch.Tensor:
   """Clips each run's gradient to `max_norm` on its own; returns the norms.
 

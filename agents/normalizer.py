@@ -36,11 +36,14 @@ class RunningNormalizer:
     self.var = np.where(keep[:, None], new_var, self.var)
     self.count = np.where(keep, total, self.count)
 
-  def normalize(self, x):
-    """Normalises x [R, ..., D] with each run's statistics."""
+  def normalize(self, x, runs=None):
+    """Normalises x [R, ..., D] with each run's statistics (or x [U, ...,
+    D] with those of the runs `runs` [U])."""
+    mean, var = self.mean, self.var
+    if runs is not None:
+      mean, var = mean[runs], var[runs]
     shape = (x.shape[0],) + (1,) * (x.ndim - 2) + (x.shape[-1],)
-    z = (x - self.mean.reshape(shape)) / np.sqrt(
-        self.var.reshape(shape) + self.eps)
+    z = (x - mean.reshape(shape)) / np.sqrt(var.reshape(shape) + self.eps)
     return np.clip(z, -self.clip, self.clip)
 
   def state_dict(self):

@@ -108,7 +108,7 @@ def get_config(protocol=protocols.DEFAULT):
   config.agent = ml_collections.ConfigDict()
   config = protocols.apply(config, protocol)
   if protocol == 'authors':
-    # The transfer agents do not run on the authors' loop yet
-    # (agents.core.check_rollout_loop): PPO alone.
-    config.methods = 'ppo'
+    # PTF does not run on the authors' loop yet
+    # (agents.core.check_rollout_loop): the paper's other five methods.
+    config.methods = PAPER_METHODS.replace(',ptf', '')
   return config

@@ -135,8 +135,11 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       counts = np.zeros((len(selected), len(source_ids)), int)
       counts[np.arange(len(selected)), selected] = 1
     if counts is not None:
-      # A run that has its episodes is frozen: its choices no longer count.
+      # A run that has its episodes is frozen: its choices no longer count;
+      # on the segments loop, neither do those of runs that did not update.
       counts[episodes_done >= config['episodes']] = 0
+      if 'updated' in metrics:
+        counts[np.asarray(metrics['updated']) == 0] = 0
       updates['selection'].append(counts.tolist())
     if metrics_file is not None:
       line = {'update': len(updates['episodes_done']),

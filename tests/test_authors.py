@@ -15,6 +15,7 @@ import hetero_suite
 from agents import core
 from agents import loop
 from agents import networks
+from agents.apgt import selection
 from agents.ppo import PPOConfig
 from configs import protocols
 from configs import reacher3
@@ -22,6 +23,9 @@ from tests.test_launch import ROOT
 
 AUTHORS = {k.split('.', 1)[1]: v for k, v in protocols.PROTOCOLS['authors']
            .items()}
+SOURCES = [(f'reacher2/G{k}', os.path.join(ROOT, 'baselines', 'sources',
+                                           'paper', f'reacher2_G{k}.pt'))
+           for k in range(1, 5)]
 
 
 def _agent(seeds, config=None, task='reacher2/g'):
@@ -154,27 +158,32 @@ def test_tanh_softplus_head_and_bad_loop_settings():
   with pytest.raises(ValueError, match="loop must be one of rollout, "
                      "segments, got 'nope'"):
     PPOConfig(loop='nope')
-  with pytest.raises(ValueError, match="APGT runs on PPO's 'rollout' loop"):
-    agents.make('apgt', agent.task, [0], dict(AUTHORS), sources=[(
-        'reacher2/G1', os.path.join(ROOT, 'baselines', 'sources',
-                                    'reacher2_G1.pt'))])
+  with pytest.raises(ValueError, match="PTF runs on PPO's 'rollout' loop"):
+    agents.make('ptf', agent.task, [0], dict(AUTHORS), sources=SOURCES)
 
 
-def test_authors_config_runs_ppo_and_is_recorded(tmp_path):
+def test_authors_config_runs_and_is_recorded(tmp_path):
   config = reacher3.get_config('authors')
-  assert config.methods == 'ppo' and config.ppo.loop == 'segments'
+  assert config.methods == 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1'
+  assert config.ppo.loop == 'segments'
   workdir = tmp_path / 'wd'
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py:'
        'authors', '--config.num_seeds=2', '--config.episodes=4',
        '--config.targets=reacher3/g', '--config.budget_unit=updates',
+       '--config.methods=ppo,apgt_a0.5',
        '--config.ppo.rollout_length=64', f'--workdir={workdir}'],
       capture_output=True, text=True, cwd=ROOT, check=False,
       env=dict(os.environ, MUJOCO_GL='egl'))
   assert proc.returncode == 0, proc.stderr[-2000:]
   import json  # pylint: disable=import-outside-toplevel
-  (entry,) = json.loads((workdir / 'report.json').read_text())['results']
-  assert entry['protocol'] == 'authors' and entry['budget_unit'] == 'updates'
+  entries = json.loads((workdir / 'report.json').read_text())['results']
+  assert {e['protocol'] for e in entries} == {'authors'}
+  assert {e['budget_unit'] for e in entries} == {'updates'}
+  (apgt,) = [e for e in entries if e['method'] == 'apgt_a0.5']
+  # Every update of every run chose one source: the shares sum to 1.
+  shares = np.array(list(apgt['selection'].values()))
+  np.testing.assert_allclose(shares.sum(0)[shares.sum(0) > 0], 1.0)
   # A value the protocol fixes cannot be overridden under its name.
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py:'
@@ -182,3 +191,47 @@ def test_authors_config_runs_ppo_and_is_recorded(tmp_path):
       capture_output=True, text=True, cwd=ROOT, check=False)
   assert proc.returncode != 0 and "protocol 'authors' sets ppo.ent_coef" in (
       proc.stderr)
+
+
+def _apgt(seeds, alpha, config=None):
+  venv, ppo = _agent(seeds, config, task='reacher3/g')
+  return venv, agents.make('apgt', ppo.task, seeds, dict(
+      AUTHORS, **(config or {})), sources=SOURCES, alpha=alpha)
+
+
+def test_apgt_at_alpha_zero_is_ppo_on_the_segments_loop():
+  venv, apgt = _apgt([0, 3], 0.0)
+  log_apgt = loop.train(apgt, venv, 2, 6)
+  venv, ppo = _agent([0, 3], task='reacher3/g')
+  log_ppo = loop.train(ppo, venv, 2, 6)
+  np.testing.assert_allclose(log_apgt.returns, log_ppo.returns, rtol=1e-6)
+  for a, b in zip(apgt.parameters(), ppo.parameters(), strict=True):
+    torch.testing.assert_close(a, b)
+  # Each run's archive holds the states of the segments it updated on:
+  # all its steps but those of its last segment (at most M = 32), after
+  # which it was frozen.
+  steps, counts = log_apgt.env_steps, apgt.archive.counts
+  assert (counts <= np.minimum(steps, 1024)).all()
+  assert (counts >= np.minimum(steps - 32, 1024)).all()
+
+
+def test_apgt_batched_runs_equal_runs_alone_on_the_segments_loop():
+  venv, together = _apgt([0, 5, 9], 0.5)
+  log_together = loop.train(together, venv, 3, 6)
+  venv, alone = _apgt([5], 0.5)
+  log_alone = loop.train(alone, venv, 1, 6)
+  np.testing.assert_allclose(log_together.returns[1], log_alone.returns[0],
+                             rtol=1e-5)
+  assert together._selected[1] == alone._selected[0]  # pylint: disable=protected-access
+  np.testing.assert_allclose(together.archive.of(1), alone.archive.of(0),
+                             rtol=1e-5, atol=1e-7)
+
+
+def test_run_archive_keeps_each_runs_latest_k_states():
+  archive = selection.RunArchive(2, 1, capacity=3)
+  archive.add(1, np.array([[1.0], [2.0]]))
+  archive.add(1, np.array([[3.0], [4.0]]))
+  archive.add(0, np.array([[9.0]]))
+  np.testing.assert_array_equal(archive.of(1)[:, 0], [2, 3, 4])
+  np.testing.assert_array_equal(archive.of(0)[:, 0], [9])
+  assert archive.counts.tolist() == [1, 3]

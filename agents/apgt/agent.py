@@ -17,6 +17,14 @@ With GAE (the default, `advantage='gae'`) eq. (13) blends the TD errors and
 GAE runs over the blend, so alpha = 0 is exactly PPO; `advantage=
 'one_step'` uses eq. (13) on the one-step advantages, the paper's literal
 form.
+
+On PPO's segments loop (the `authors` protocol) each run does the three
+steps at its own updates, on its own segment: its states enter its own
+archive, it selects its source there, and eq. (13) blends A_T and A_S of
+the segment's n-step form (GAE with lambda = 1 over the blended TD errors:
+alpha A_S + (1 - alpha) A_T, where A = the segment's discounted return,
+bootstrapped by that critic's V(s') unless terminal, minus that critic's
+V(s); both with the target's rewards).
 """
 
 import dataclasses
@@ -81,15 +89,18 @@ class APGT(PPO):
         dim the target lacks.
     """
     super().__init__(task, seeds, config)
-    core.check_rollout_loop(self, 'APGT')
     self.options = core.options_from(APGTOptions, options, alpha=alpha)
     if not sources:
       raise ValueError('APGT needs at least one source (source_id, path).')
     self.sources = [
         s.with_constant_inputs(self.options.source_constants)
         for s in sources_lib.load_sources(sources, task)]
-    self.archive = selection.Archive(self.num_seeds, task.obs_dim,
-                                     self.options.archive_size)
+    archive = (selection.RunArchive if self.config.loop == 'segments'
+               else selection.Archive)
+    self.archive = archive(self.num_seeds, task.obs_dim,
+                           self.options.archive_size)
+    # Each run's source: the last one it selected (segments loop).
+    self._selected = np.zeros(self.num_seeds, dtype=np.int64)
     self._selection = None
 
   @property
@@ -119,7 +130,13 @@ class APGT(PPO):
       values[:, runs] = source.value(rollout.raw_obs[:, runs])
       nxt = np.empty_like(values[:, runs])
       nxt[:-1] = values[1:, runs]
-      nxt[-1] = source.value(rollout.raw_next_obs[runs])
+      last = source.value(rollout.raw_next_obs[runs])
+      if rollout.lengths is None:
+        nxt[-1] = last
+      else:  # V_S(s') after each run's own last step (segments loop).
+        nxt[-1] = 0.0
+        nxt[np.maximum(rollout.lengths[runs] - 1, 0),
+            np.arange(len(runs))] = last
       truncated = rollout.truncated[:, runs]
       if truncated.any():
         final = np.nan_to_num(rollout.raw_final_obs[:, runs])
@@ -127,12 +144,29 @@ class APGT(PPO):
       next_values[:, runs] = nxt
     return values, next_values
 
+  def _select_segments(self, rollout):
+    """Alg. 2 for the runs that update, each on its own archive (segments
+    loop): (selected [R], distances [N, R], NaN for the other runs)."""
+    distances = np.full((len(self.sources), self.num_seeds), np.nan)
+    for r in np.flatnonzero(rollout.updating):
+      # Alg. 2, line 2: the segment's states (B = 1).
+      self.archive.add(r, rollout.raw_obs[:rollout.lengths[r], r, 0])
+      states = self.archive.of(r)
+      target = self.value_of_runs(states[None], [r])             # [1, n]
+      sources = np.stack([s.value(states) for s in self.sources])
+      chosen, dist = selection.select_source(sources[:, None], target)
+      self._selected[r], distances[:, r] = chosen[0], dist[:, 0]
+    return self._selected.copy(), distances
+
   def advantages(self, rollout):
     cfg = self.config
-    # Alg. 2, line 2: the rollout's states, [T, R, B, D] -> [R, T * B, D].
-    states = np.moveaxis(rollout.raw_obs, 0, 1)
-    self.archive.add(states.reshape(self.num_seeds, -1, self.task.obs_dim))
-    selected, distances = self.select_sources()
+    if rollout.lengths is not None:
+      selected, distances = self._select_segments(rollout)
+    else:
+      # Alg. 2, line 2: the rollout's states, [T, R, B, D] -> [R, T * B, D].
+      states = np.moveaxis(rollout.raw_obs, 0, 1)
+      self.archive.add(states.reshape(self.num_seeds, -1, self.task.obs_dim))
+      selected, distances = self.select_sources()
     self._selection = (selected, distances)
     source_values, source_next = self._source_values(rollout, selected)
     return transfer.transfer_advantages(

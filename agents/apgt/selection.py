@@ -35,6 +35,36 @@ def select_source(source_values, target_values):
   return distances.argmin(axis=0), distances
 
 
+class RunArchive:
+  """The latest K target states of each run, each filled at its own pace.
+
+  The segments loop's archive (`PPOConfig.loop`): a run adds its states
+  when it updates, which runs do at their own times.
+
+  Attributes:
+    states: [R, K, D]; run r's first `counts[r]` rows, oldest first.
+    counts: [R] rows held.
+  """
+
+  def __init__(self, num_seeds, dim, capacity):
+    if capacity < 1:
+      raise ValueError(f'Archive size K must be >= 1, got {capacity}.')
+    self.capacity = capacity
+    self.states = np.zeros((num_seeds, capacity, dim))
+    self.counts = np.zeros(num_seeds, dtype=np.int64)
+
+  def add(self, run, states):
+    """Appends run `run`'s states [n, D]; its earliest go beyond K."""
+    kept = np.concatenate([self.states[run, :self.counts[run]], states])[
+        -self.capacity:]
+    self.states[run, :len(kept)] = kept
+    self.counts[run] = len(kept)
+
+  def of(self, run):
+    """Run `run`'s states [n, D], oldest first."""
+    return self.states[run, :self.counts[run]]
+
+
 class Archive:
   """The latest K target states of every run, first in, first out (Alg. 2).
 

@@ -64,6 +64,11 @@ class Rollout:
       truncated`, NaN elsewhere [T, R, B, obs_dim].
     raw_next_obs: the observation after the rollout's last step [R, B,
       obs_dim] (after an auto-reset, the new episode's first).
+    lengths: None on the rollout loop; on the segments loop, each run's
+      segment length [R] (its steps are the first ones, the rest zero) and
+      `raw_next_obs` is the observation after each run's last step.
+    updating: None on the rollout loop (every run updates); on the
+      segments loop, [R] bool, the runs that update on this rollout.
   """
 
   raw_obs: np.ndarray
@@ -77,6 +82,8 @@ class Rollout:
   truncated: np.ndarray
   raw_final_obs: np.ndarray
   raw_next_obs: np.ndarray
+  lengths: Optional[np.ndarray] = None
+  updating: Optional[np.ndarray] = None
 
 
 class PPO(core.Agent):
@@ -173,6 +180,17 @@ class PPO(core.Agent):
     """V of raw observations [R, B, obs_dim] -> [R, B]."""
     with torch.no_grad():
       return self.critic(self._normalize(obs)).squeeze(-1).double().numpy()
+
+  def value_of_runs(self, obs, runs) -> np.ndarray:
+    """V of raw observations [U, N, obs_dim] under the critics (and
+    normalisers) of the runs `runs` [U] -> [U, N]."""
+    obs = np.asarray(obs, dtype=np.float64)
+    if self.config.norm_obs:
+      obs = self.obs_norm.normalize(obs, runs)
+    z = torch.as_tensor(obs, dtype=torch.float32)
+    with torch.no_grad():
+      return self.critic.forward_runs(z, torch.as_tensor(runs)).squeeze(
+          -1).double().numpy()
 
   def policy(self, obs):
     """Mean [R, B, act_dim] and log std (see `distribution`) on raw
@@ -305,13 +323,16 @@ class PPO(core.Agent):
     if not self.config.bootstrap_truncation:
       # The time limit counts as terminal: nothing is bootstrapped there.
       terminated, truncated = terminated | truncated, np.zeros_like(truncated)
+    segments = self.config.loop == 'segments'
     return Rollout(
         raw_obs=buf['raw_obs'], obs=buf['obs'], actions=buf['actions'],
         log_prob=buf['log_prob'], values=values,
         next_values=next_values, rewards=rewards,
         terminated=terminated, truncated=truncated,
         raw_final_obs=buf['raw_final_obs'],
-        raw_next_obs=self._last_next_obs)
+        raw_next_obs=self._last_next_obs,
+        lengths=self._seg_len.copy() if segments else None,
+        updating=(self._seg_ready & ~self.frozen) if segments else None)
 
   def segment_mask(self) -> np.ndarray:
     """[T, R, B] bool: the stored steps of each run's segment (segments
