@@ -28,10 +28,11 @@
   critic's loss is their plain mean square (`vf_coef` 2 on our half mean
   square). Left free, to calibrate against the paper's PPO rows: M,
   observation normalisation (the authors have none) and what the episode
-  budget counts (`config.budget_unit`). For APGT the reading would be
-  eq. (13) on A_T and A_S of this same form, each critic with its own V(s)
-  and bootstrap V(s') and the target's rewards; the transfer agents do not
-  run on this loop yet, so its configs run PPO alone.
+  budget counts (`config.budget_unit`). APGT reads eq. (13) as a blend of
+  A_T and A_S of this same form, each critic with its own V(s) and
+  bootstrap V(s') and the target's rewards, each run selecting on its own
+  archive at its own updates; PTF does not run on this loop yet, so its
+  configs run the paper's other five methods.
 - `custom`: no values are checked (any override of a protocol's key).
 
 Choose one with the config string: `--config=configs/insert4.py:paper`.
