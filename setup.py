@@ -15,7 +15,7 @@ setuptools.setup(
                                'sources/*/*.pt', 'sources/*/*.json',
                                'scores/*.json', 'scores/*/*.json',
                                'paper_tables.json', 'calibration/*',
-                               'claims/*',
+                               'claims/*', 'leaderboard/*',
                                'diagnostics/*/*.json',
                                'diagnostics/*/*/*.json', 'ladder/*.md',
                                'ladder/*/*']},
