@@ -7,7 +7,10 @@ agent = agents.make('ppo', task_info, seeds=range(20))
 
 Registered: `ppo`; `apgt`, the paper's adaptive policy-gradient transfer
 agent (its config names `apgt_a0.5` etc. set alpha); `ptf`, the PTF
-baseline.
+baseline; and four baseline transfer methods (docs/agents.md): `finetune`
+(start from a source by weight surgery, then PPO), `kickstart` (a decaying
+pull toward a source's mean), `source_policy` (a source's policy, zero-shot,
+no learning) and `distill` (a fixed-weight distillation from a source).
 
 Importing `agents` sets torch to one intra-op thread: these small batched
 networks run fastest so (`benchmarks/threads.py`, docs/performance.md). Set the
@@ -49,10 +52,18 @@ from agents.core import registered_names  # noqa: E402
 from agents.core import resolve  # noqa: E402
 from agents.apgt import APGT  # noqa: E402
 from agents.apgt import APGTOptions  # noqa: E402
+from agents.distill import Distill  # noqa: E402
+from agents.distill import DistillOptions  # noqa: E402
+from agents.finetune import Finetune  # noqa: E402
+from agents.finetune import FinetuneOptions  # noqa: E402
+from agents.kickstart import Kickstart  # noqa: E402
+from agents.kickstart import KickstartOptions  # noqa: E402
 from agents.ppo import PPO  # noqa: E402
 from agents.ppo import PPOConfig  # noqa: E402
 from agents.ptf import PTF  # noqa: E402
 from agents.ptf import PTFOptions  # noqa: E402
+from agents.source_policy import SourcePolicy  # noqa: E402
+from agents.source_policy import SourcePolicyOptions  # noqa: E402
 
 
 def _ppo_factory(task, seeds, config=None):
@@ -71,9 +82,37 @@ def _ptf_factory(task, seeds, config=None, sources=(), options=None):
   return PTF(task, seeds, config, sources, options)
 
 
+def _finetune_factory(task, seeds, config=None, sources=(), options=None):
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
+  return Finetune(task, seeds, config, sources, options)
+
+
+def _kickstart_factory(task, seeds, config=None, sources=(), options=None):
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
+  return Kickstart(task, seeds, config, sources, options)
+
+
+def _source_policy_factory(task, seeds, config=None, sources=(),
+                           options=None):
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
+  return SourcePolicy(task, seeds, config, sources, options)
+
+
+def _distill_factory(task, seeds, config=None, sources=(), options=None):
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
+  return Distill(task, seeds, config, sources, options)
+
+
 register('ppo', _ppo_factory)
 register('apgt', _apgt_factory)
 register('ptf', _ptf_factory)
+register('finetune', _finetune_factory)
+register('kickstart', _kickstart_factory)
+register('source_policy', _source_policy_factory)
+register('distill', _distill_factory)
 
-__all__ = ['APGT', 'APGTOptions', 'Agent', 'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'TaskInfo', 'Transition', 'core',
-           'make', 'register', 'registered_names', 'resolve']
+__all__ = ['APGT', 'APGTOptions', 'Agent', 'Distill', 'DistillOptions',
+           'Finetune', 'FinetuneOptions', 'Kickstart', 'KickstartOptions',
+           'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'SourcePolicy',
+           'SourcePolicyOptions', 'TaskInfo', 'Transition', 'core', 'make',
+           'register', 'registered_names', 'resolve']

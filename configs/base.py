@@ -101,6 +101,37 @@ def get_config(protocol=protocols.DEFAULT):
   ptf = {k: v for k, v in PTFOptions().__dict__.items() if k != 'xi'}
   config.ptf = ml_collections.ConfigDict(ptf)
   config.ptf.xi = config_dict.placeholder(float)  # None: adaptive margin.
+  # The baseline transfer methods (docs/agents.md), each a section of its
+  # method's name. A `source` key names one of `config.sources` (e.g.
+  # 'reacher2/G1'); '' chooses per run by eq. (10). `source_constants` is
+  # as apgt.source_constants ('mean', 'clip' or 'centre').
+  # finetune (agents/finetune): start from a source by weight surgery,
+  # then plain PPO.
+  config.finetune = ml_collections.ConfigDict({
+      # The source every run starts from; '': eq. (10) on the first
+      # rollout, whose returns stand in for the untrained target critic.
+      'source': '',
+      'source_constants': 'mean',  # How transplanted nets see fixed dims.
+  })
+  # kickstart (agents/kickstart): the docs/plugins.md example, registered.
+  config.kickstart = ml_collections.ConfigDict({
+      'beta': 0.1,  # First weight of || mean - mean_S ||^2 in the loss.
+      'decay_updates': 10,  # Updates until the weight decays to 0.
+  })
+  # source_policy (agents/source_policy): a source's clipped mean action,
+  # zero-shot, never learning: the floor of what the sources are worth.
+  config.source_policy = ml_collections.ConfigDict({
+      # The source every run acts with; '': eq. (10) on the first rollout.
+      'source': '',
+      'source_constants': 'mean',  # How the source sees fixed dims.
+  })
+  # distill (agents/distill): PPO + weight * H(pi_S, pi_theta), no decay.
+  config.distill = ml_collections.ConfigDict({
+      'weight': 0.1,  # The fixed distillation weight (kickstart's first).
+      # The source every run distils from; '': eq. (10) at every update.
+      'source': '',
+      'source_constants': 'mean',  # How the source sees fixed dims.
+  })
   # The section handed as `options` to any other agent (registered, or
   # named by import path) whose factory takes `options`. Declare its keys in
   # your own config file (a locked config takes no new keys from the command

@@ -2,11 +2,13 @@
 
 `ppo` is PPO; `apgt_a<alpha>` is the paper's adaptive policy-gradient
 transfer agent with transfer weight alpha (eq. 13), e.g. `apgt_a0.5`; `ptf`
-is PTF; any registered agent name or import path (`pkg.module:Agent`) works
-too. What an agent is handed follows its factory's signature (the contract
-in `agents/core.py`): `sources` if it takes them, and its config section as
-`options` (`config.apgt`, `config.ptf`, or `config.agent` for any other
-agent).
+is PTF; `finetune`, `kickstart`, `source_policy` and `distill` are the
+baseline transfer methods (docs/agents.md); any registered agent name or
+import path (`pkg.module:Agent`) works too. What an agent is handed follows
+its factory's signature (the contract in `agents/core.py`): `sources` if it
+takes them, and its config section as `options` (`config.apgt`,
+`config.ptf`, the baseline's own section such as `config.finetune`, or
+`config.agent` for any other agent).
 """
 
 import dataclasses
@@ -17,6 +19,8 @@ import agents
 
 PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                  'ptf')
+# The baseline transfer methods, each with a config section of its name.
+BASELINE_METHODS = ('finetune', 'kickstart', 'source_policy', 'distill')
 _APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
 
 
@@ -29,7 +33,8 @@ class Method:
     agent: the registered agent name or import path, e.g. `apgt`.
     kwargs: extra keyword arguments of the agent factory, e.g. alpha.
     options_key: the config section handed to the agent as `options`
-      (`apgt`, `ptf`, `agent`), or None (PPO has no section of its own).
+      (`apgt`, `ptf`, a baseline's own such as `finetune`, or `agent`), or
+      None (PPO has no section of its own).
   """
 
   name: str
@@ -61,7 +66,8 @@ def parse(name: str) -> Method:
     if not 0.0 <= alpha <= 1.0:
       raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
     return Method(name, 'apgt', {'alpha': alpha}, 'apgt')
-  if name in ('ptf', 'apgt'):  # `apgt` alone: the agent's default alpha.
+  if name in ('ptf', 'apgt') + BASELINE_METHODS:
+    # `apgt` alone: the agent's default alpha.
     return Method(name, name, {}, name)
   if name == 'ppo':
     return Method(name, name, {}, None)

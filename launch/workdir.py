@@ -43,7 +43,13 @@ _LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
            'ppo': {'bootstrap_truncation': True, 'loop': 'rollout',
                    'policy_head': 'gaussian'},
            'apgt': {'source_constants': 'clip'},
-           'ptf': {'source_constants': 'clip'}}
+           'ptf': {'source_constants': 'clip'},
+           # The baseline methods' sections, at their defaults.
+           'finetune': {'source': '', 'source_constants': 'mean'},
+           'kickstart': {'beta': 0.1, 'decay_updates': 10},
+           'source_policy': {'source': '', 'source_constants': 'mean'},
+           'distill': {'weight': 0.1, 'source': '',
+                       'source_constants': 'mean'}}
 
 
 def plain(config):

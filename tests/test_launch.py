@@ -250,3 +250,26 @@ def test_evaluate_cli(tmp_path):
       env=dict(os.environ, MUJOCO_GL='egl'))
   assert proc.returncode != 0 and 'Traceback' not in proc.stderr
   assert 'holds no checkpoints' in proc.stderr
+
+
+def test_a_workdir_made_before_the_newer_keys_still_resumes():
+  # Every key added since workdirs were first written, dropped from today's
+  # default config, is put back by the legacy values: they are the defaults
+  # (except where a protocol or fix changed a default on purpose).
+  new = workdir_lib.plain(reacher3.get_config())
+  old = json.loads(json.dumps(new))
+  changed_on_purpose = {'protocol', 'apgt', 'ptf', 'ppo'}
+  for key, value in workdir_lib._LEGACY.items():  # pylint: disable=protected-access
+    if key in changed_on_purpose:
+      continue
+    if isinstance(value, dict):
+      for sub in value:
+        old[key].pop(sub)
+      if not old[key]:
+        old.pop(key)
+    else:
+      old.pop(key)
+  old['ppo'].pop('loop')
+  old['ppo'].pop('policy_head')
+  result = workdir_lib._result_config  # pylint: disable=protected-access
+  assert result(old) == result(new)

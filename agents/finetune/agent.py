@@ -1,0 +1,152 @@
+"""Fine-tuning: the target's networks start from one source, then plain PPO.
+
+Per run, one source model's actor, critic, log std and observation
+statistics are rebuilt in the target's dims by weight surgery through the
+correspondence (`agents.finetune.surgery`), and PPO learns from there,
+unchanged.
+
+When the surgery happens:
+- with `options.source` (a source id), at construction: every run starts
+  from that source, and the first rollout is already the source's policy;
+- otherwise the source is chosen per run by the paper's eq. (10), which
+  needs target states. An agent cannot step the env itself, so the first
+  rollout is collected by the fresh networks; at the first update the
+  selection is made on that rollout's states, and the selected source is
+  transplanted into the run. That first update is PPO's as usual (on the
+  fresh networks), and the surgery then overwrites every parameter it
+  touched, the normaliser's statistics, and Adam's moments (cleared): the
+  first rollout, collected by another policy than the transplanted one,
+  teaches the transplanted networks nothing (learning from it would be
+  off-policy: its log-probabilities and values are the fresh networks').
+  It costs one rollout of the budget (8 x 128 steps, about 10 of 1000
+  episodes), spent as PPO spends its first.
+
+Eq. (10) compares the sources' V-sequences with the target's. Before its
+first update the target's critic is an untrained network, so the target's
+V-sequence is taken from the first rollout's own discounted returns
+(`source_choice.rollout_returns`, a Monte Carlo estimate of V_T of the
+behaviour policy) instead. Measured on 12 runs of the first rollout (8 x
+128 steps), paper protocol: the returns pick reacher2/G1 (the source of the
+target's goal) on reacher3/g in 10 runs, the fresh critic in none; on
+reacher3/g_prime G4 in 7 and 1 (gae protocol: 8 and 0 on g, 5 and 2 on
+g'). The choice is made once and kept: every update reports it under
+`selection/source`, as APGT reports its own.
+"""
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from agents import core
+from agents import source_choice
+from agents import sources as sources_lib
+from agents.finetune import surgery
+from agents.ppo import PPO
+
+
+@dataclasses.dataclass(frozen=True)
+class FinetuneOptions:
+  """Fine-tuning's settings.
+
+  Attributes:
+    source: the id of the source every run starts from (e.g.
+      'reacher2/G1'); '' chooses per run by eq. (10) on the first rollout.
+    source_constants: how the transplanted networks see the dims the source
+      never saw vary (`agents.sources.CONSTANT_INPUTS`, as APGT's): 'mean'
+      (not at all: their rows start at 0), 'clip' (through the source's
+      statistics, as trained) or 'centre' (minus its mean, unscaled).
+  """
+
+  source: str = ''
+  source_constants: str = 'mean'
+
+  def __post_init__(self):
+    if not isinstance(self.source, str):
+      raise ValueError(f"source must be a source id or '', got "
+                       f'{self.source!r}.')
+    sources_lib.check_constant_inputs(self.source_constants)
+
+
+class Finetune(PPO):
+  """PPO whose runs start from a source's networks, rebuilt by surgery."""
+
+  def __init__(self, task, seeds, config=None, sources=(), options=None):
+    """Builds PPO, loads the sources and, with a fixed source, transplants it.
+
+    Args:
+      task: the target task (`agents.TaskInfo`).
+      seeds: one seed per run.
+      config: PPO's config.
+      sources: `agents.sources.SourceModel`s for this task, or
+        `(source_id, checkpoint_path)` pairs.
+      options: `FinetuneOptions` or a mapping of its fields.
+
+    Raises:
+      ValueError: for no sources, a bad option, an unknown source id, or a
+        source whose networks do not fit the target's (sizes, head,
+        normalisation).
+    """
+    super().__init__(task, seeds, config)
+    core.check_rollout_loop(self, 'Finetune')
+    self.options = core.options_from(FinetuneOptions, options)
+    if not sources:
+      raise ValueError('Finetune needs at least one source.')
+    self.sources = [s.with_constant_inputs(self.options.source_constants)
+                    for s in sources_lib.load_sources(sources, task)]
+    for source in self.sources:  # Refused now, not at the first update.
+      surgery.check_compatible(source, self.config, 'Finetune')
+    fixed = source_choice.source_index(self.sources, self.options.source)
+    # Each run's source; -1 until chosen.
+    self.selected = np.full(self.num_seeds, -1, dtype=np.int64)
+    if fixed is not None:
+      self._transplant(np.full(self.num_seeds, fixed))
+
+  @property
+  def source_ids(self):
+    return [s.source_id for s in self.sources]
+
+  @property
+  def chosen(self) -> bool:
+    """Whether every run has its source (after the surgery)."""
+    return bool((self.selected >= 0).all())
+
+  def _transplant(self, selected):
+    """The surgery for every run that is not frozen (a frozen run keeps its
+    model: it has its budget and learns no more)."""
+    for n, source in enumerate(self.sources):
+      surgery.transplant(self, source,
+                         np.flatnonzero((selected == n) & ~self.frozen))
+    self.selected = np.asarray(selected, dtype=np.int64).copy()
+
+  def update(self):
+    if self.chosen:
+      metrics = super().update()
+    else:
+      if self.rollout_step < self.config.rollout_length:
+        return None
+      rollout = self.rollout()
+      returns = source_choice.rollout_returns(
+          rollout.rewards, rollout.terminated, rollout.truncated,
+          self.config.gamma)
+      selected, distances = source_choice.select(
+          self.sources, source_choice.per_run(rollout.raw_obs),
+          source_choice.per_run(returns))
+      metrics = super().update()  # Overwritten below: see the docstring.
+      self._transplant(selected)
+      # Adam's moments belong to the fresh networks' gradients.
+      self.optimizer.state.clear()
+      for sid, d in zip(self.source_ids, distances, strict=True):
+        metrics[f'selection/distance/{sid}'] = d
+    if metrics is not None:
+      metrics['selection/source'] = self.selected.astype(np.float64)
+    return metrics
+
+  def state_dict(self):
+    state = super().state_dict()
+    state['selected'] = torch.as_tensor(self.selected)
+    return state
+
+  def load_state_dict(self, state):
+    super().load_state_dict(state)
+    self.selected = state['selected'].numpy().astype(np.int64).copy()

@@ -1,0 +1,89 @@
+"""Kickstarting (Schmitt et al., 2018): PPO pulled toward a source's policy.
+
+The registered form of the plug-in example of docs/plugins.md (which stays
+there as the tutorial), with its numbers and defaults: at every update,
+per run, the source whose critic's V-sequence over the rollout's states is
+nearest the target critic's (the paper's eq. 10) is selected, and the actor
+loss gains w * || mean(s) - clip(mean_S(s), -1, 1) ||^2 on the target
+action dims that mean the source's actions, with w = beta (1 - n /
+decay_updates) after n updates, and 0 from `decay_updates` on
+(`learning.kickstart_weight`). The clip: the action the source would
+execute; toward its unclipped mean the policy saturated (docs/plugins.md).
+"""
+
+import dataclasses
+
+import numpy as np
+
+from agents import core
+from agents import source_choice
+from agents import sources as sources_lib
+from agents.kickstart import learning
+from agents.ppo import PPO
+from hetero_suite import checks
+
+
+@dataclasses.dataclass(frozen=True)
+class KickstartOptions:
+  """Kickstarting's settings (the docs/plugins.md example's defaults).
+
+  Attributes:
+    beta: the first weight of the pull toward the source, >= 0.
+    decay_updates: updates until the weight reaches 0 (linearly), >= 1.
+  """
+
+  beta: float = 0.1
+  decay_updates: int = 10
+
+  def __post_init__(self):
+    if not self.beta >= 0:
+      raise ValueError(f'beta must be >= 0, got {self.beta!r}.')
+    checks.check_integer('decay_updates', self.decay_updates)
+
+
+class Kickstart(PPO):
+  """PPO + w * || mean(s) - mean_S(s) ||^2 on the source's action dims."""
+
+  def __init__(self, task, seeds, config=None, sources=(), options=None):
+    """Builds PPO and loads the sources.
+
+    Args:
+      task: the target task (`agents.TaskInfo`).
+      seeds: one seed per run.
+      config: PPO's config.
+      sources: `agents.sources.SourceModel`s for this task, or
+        `(source_id, checkpoint_path)` pairs.
+      options: `KickstartOptions` or a mapping of its fields.
+
+    Raises:
+      ValueError: for no sources or a bad option.
+    """
+    super().__init__(task, seeds, config)
+    core.check_rollout_loop(self, 'Kickstart')
+    self.options = core.options_from(KickstartOptions, options)
+    if not sources:
+      raise ValueError('Kickstart needs at least one source.')
+    self.sources = sources_lib.load_sources(sources, task)
+    self.selected = np.zeros(self.num_seeds, dtype=int)
+
+  def batch_extras(self, rollout):
+    # Per run, eq. (10) against the target critic on this rollout's states.
+    states = source_choice.per_run(rollout.raw_obs)
+    self.selected, _ = source_choice.select(self.sources, states,
+                                            self.value(states))
+    target, _, mask = source_choice.source_actions(
+        self.sources, self.selected, rollout.raw_obs, self.task.act_dim)
+    return {'kick_target': target, 'kick_mask': mask}
+
+  def extra_actor_loss(self, mb):
+    o = self.options
+    weight = learning.kickstart_weight(o.beta, o.decay_updates,
+                                       self.num_updates)
+    return learning.kickstart_loss(mb['mean'], mb['kick_target'],
+                                   mb['kick_mask'], weight)
+
+  def update(self):
+    metrics = super().update()
+    if metrics is not None:
+      metrics['selection/source'] = self.selected.astype(float)
+    return metrics
