@@ -28,6 +28,22 @@ class EpisodeLog:
 BUDGET_UNITS = ('episodes', 'updates')
 
 
+def _step(agent, venv, obs, shape):
+  """One control step of every env: the agent acts on `obs` [R, B, D] and
+  observes the transition. Returns (next_obs [R, B, D], terminated [R * B],
+  truncated [R * B], info) as the VectorEnv gave them (flat)."""
+  actions = agent.act(obs)
+  next_obs, reward, terminated, truncated, info = venv.step(
+      actions.reshape(venv.num_envs, -1))
+  next_obs = next_obs.reshape(shape + (-1,))
+  agent.observe(core.Transition(
+      obs=obs, actions=actions, reward=reward.reshape(shape),
+      terminated=terminated.reshape(shape),
+      truncated=truncated.reshape(shape), next_obs=next_obs,
+      final_obs=info['final_observation'].reshape(shape + (-1,))))
+  return next_obs, terminated, truncated, info
+
+
 def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           on_update: Optional[Callable[[dict, np.ndarray], None]] = None,
           on_episodes: Optional[Callable[..., None]] = None,
@@ -87,17 +103,9 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
   obs = venv.reset().reshape(shape + (-1,))
   steps = 0
   while (done_count < episodes).any():
-    actions = agent.act(obs)
-    next_obs, reward, terminated, truncated, info = venv.step(
-        actions.reshape(venv.num_envs, -1))
     active = done_count < episodes
     log.env_steps += active * num_envs
-    next_obs = next_obs.reshape(shape + (-1,))
-    agent.observe(core.Transition(
-        obs=obs, actions=actions, reward=reward.reshape(shape),
-        terminated=terminated.reshape(shape),
-        truncated=truncated.reshape(shape), next_obs=next_obs,
-        final_obs=info['final_observation'].reshape(shape + (-1,))))
+    next_obs, terminated, truncated, info = _step(agent, venv, obs, shape)
     ended = (terminated | truncated).reshape(shape)
     if ended.any():
       runs, envs = np.nonzero(ended)
@@ -141,16 +149,8 @@ def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
   obs = venv.reset().reshape(shape + (-1,))
   steps = 0
   while (filled < updates).any():
-    actions = agent.act(obs)
-    next_obs, reward, terminated, truncated, info = venv.step(
-        actions.reshape(venv.num_envs, -1))
     log.env_steps += filled < updates
-    next_obs = next_obs.reshape(shape + (-1,))
-    agent.observe(core.Transition(
-        obs=obs, actions=actions, reward=reward.reshape(shape),
-        terminated=terminated.reshape(shape),
-        truncated=truncated.reshape(shape), next_obs=next_obs,
-        final_obs=info['final_observation'].reshape(shape + (-1,))))
+    next_obs, terminated, truncated, info = _step(agent, venv, obs, shape)
     # The update first: one made at an episode's last step is that
     # episode's.
     before = np.array(agent.num_updates)

@@ -9,10 +9,34 @@ actions in target action dims. Sources are seen only through
 `agents.sources.SourceModel`.
 """
 
+import dataclasses
+
 import numpy as np
 
+from agents import sources as sources_lib
 from agents.apgt import selection
 from agents.ppo import learning
+
+
+@dataclasses.dataclass(frozen=True)
+class SourceOptions:
+  """Which source a baseline uses, and how it sees the target's dims.
+
+  Attributes:
+    source: a source id every run uses (e.g. 'reacher2/G1'); '' selects
+      per run by eq. (10) (when, each agent's docstring says).
+    source_constants: how the source sees the target's values of the dims
+      it never saw vary (`agents.sources.CONSTANT_INPUTS`, as APGT's).
+  """
+
+  source: str = ''
+  source_constants: str = 'mean'
+
+  def __post_init__(self):
+    if not isinstance(self.source, str):
+      raise ValueError(f"source must be a source id or '', got "
+                       f'{self.source!r}.')
+    sources_lib.check_constant_inputs(self.source_constants)
 
 
 def source_index(sources, source_id):

@@ -28,7 +28,7 @@ from agents.ppo import PPO
 
 
 @dataclasses.dataclass(frozen=True)
-class DistillOptions:
+class DistillOptions(source_choice.SourceOptions):
   """Distillation's settings.
 
   Attributes:
@@ -42,16 +42,11 @@ class DistillOptions:
   """
 
   weight: float = 0.1
-  source: str = ''
-  source_constants: str = 'mean'
 
   def __post_init__(self):
+    super().__post_init__()
     if not self.weight >= 0:
       raise ValueError(f'weight must be >= 0, got {self.weight!r}.')
-    if not isinstance(self.source, str):
-      raise ValueError(f"source must be a source id or '', got "
-                       f'{self.source!r}.')
-    sources_lib.check_constant_inputs(self.source_constants)
 
 
 class Distill(PPO):

@@ -46,7 +46,7 @@ from agents.ppo import PPO
 
 
 @dataclasses.dataclass(frozen=True)
-class FinetuneOptions:
+class FinetuneOptions(source_choice.SourceOptions):
   """Fine-tuning's settings.
 
   Attributes:
@@ -57,15 +57,6 @@ class FinetuneOptions:
       (not at all: their rows start at 0), 'clip' (through the source's
       statistics, as trained) or 'centre' (minus its mean, unscaled).
   """
-
-  source: str = ''
-  source_constants: str = 'mean'
-
-  def __post_init__(self):
-    if not isinstance(self.source, str):
-      raise ValueError(f"source must be a source id or '', got "
-                       f'{self.source!r}.')
-    sources_lib.check_constant_inputs(self.source_constants)
 
 
 class Finetune(PPO):

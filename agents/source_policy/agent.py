@@ -36,7 +36,7 @@ from agents.ppo import PPO
 
 
 @dataclasses.dataclass(frozen=True)
-class SourcePolicyOptions:
+class SourcePolicyOptions(source_choice.SourceOptions):
   """The zero-shot agent's settings.
 
   Attributes:
@@ -45,15 +45,6 @@ class SourcePolicyOptions:
     source_constants: how the source sees the target's values of the dims
       it never saw vary (`agents.sources.CONSTANT_INPUTS`, as APGT's).
   """
-
-  source: str = ''
-  source_constants: str = 'mean'
-
-  def __post_init__(self):
-    if not isinstance(self.source, str):
-      raise ValueError(f"source must be a source id or '', got "
-                       f'{self.source!r}.')
-    sources_lib.check_constant_inputs(self.source_constants)
 
 
 class SourcePolicy(PPO):
