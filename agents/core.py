@@ -158,16 +158,16 @@ AgentFactory = Callable[..., Agent]
 def check_rollout_loop(agent, name: str) -> None:
   """Refuses an agent built on PPO on its segments loop (the `authors`
   protocol) where it has not been made to run there: its hooks would see
-  whole rollouts of every run at once, not each run's own segment (PPO and
-  APGT run there; PTF does not yet).
+  whole rollouts of every run at once, not each run's own segment (PPO,
+  APGT and PTF run there; the four baselines do not yet).
 
   Raises:
     ValueError: naming the agent and the loop.
   """
   if agent.config.loop != 'rollout':
     raise ValueError(f"{name} runs on PPO's 'rollout' loop only, got loop "
-                     f"{agent.config.loop!r} (the authors protocol runs PPO "
-                     'and APGT so far).')
+                     f"{agent.config.loop!r} (the authors protocol runs the "
+                     "paper's six methods so far).")
 
 
 def accepts(factory: AgentFactory, name: str) -> bool:

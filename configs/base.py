@@ -137,9 +137,4 @@ def get_config(protocol=protocols.DEFAULT):
   # your own config file (a locked config takes no new keys from the command
   # line), then override them with --config.agent.KEY=VALUE.
   config.agent = ml_collections.ConfigDict()
-  config = protocols.apply(config, protocol)
-  if protocol == 'authors':
-    # PTF does not run on the authors' loop yet
-    # (agents.core.check_rollout_loop): the paper's other five methods.
-    config.methods = PAPER_METHODS.replace(',ptf', '')
-  return config
+  return protocols.apply(config, protocol)

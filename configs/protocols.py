@@ -31,8 +31,8 @@
   budget counts (`config.budget_unit`). APGT reads eq. (13) as a blend of
   A_T and A_S of this same form, each critic with its own V(s) and
   bootstrap V(s') and the target's rewards, each run selecting on its own
-  archive at its own updates; PTF does not run on this loop yet, so its
-  configs run the paper's other five methods.
+  archive at its own updates; PTF distils within each run's segment
+  update. The four baselines do not run on this loop yet.
 - `custom`: no values are checked (any override of a protocol's key).
 
 Choose one with the config string: `--config=configs/insert4.py:paper`.

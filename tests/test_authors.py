@@ -158,20 +158,21 @@ def test_tanh_softplus_head_and_bad_loop_settings():
   with pytest.raises(ValueError, match="loop must be one of rollout, "
                      "segments, got 'nope'"):
     PPOConfig(loop='nope')
-  with pytest.raises(ValueError, match="PTF runs on PPO's 'rollout' loop"):
-    agents.make('ptf', agent.task, [0], dict(AUTHORS), sources=SOURCES)
+  with pytest.raises(ValueError, match="Kickstart runs on PPO's 'rollout' "
+                     'loop'):
+    agents.make('kickstart', agent.task, [0], dict(AUTHORS), sources=SOURCES)
 
 
 def test_authors_config_runs_and_is_recorded(tmp_path):
   config = reacher3.get_config('authors')
-  assert config.methods == 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1'
+  assert config.methods == 'ppo,apgt_a0.25,apgt_a0.5,apgt_a0.75,apgt_a1,ptf'
   assert config.ppo.loop == 'segments'
   workdir = tmp_path / 'wd'
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py:'
        'authors', '--config.num_seeds=2', '--config.episodes=4',
        '--config.targets=reacher3/g', '--config.budget_unit=updates',
-       '--config.methods=ppo,apgt_a0.5',
+       '--config.methods=ppo,apgt_a0.5,ptf',
        '--config.ppo.rollout_length=64', f'--workdir={workdir}'],
       capture_output=True, text=True, cwd=ROOT, check=False,
       env=dict(os.environ, MUJOCO_GL='egl'))
@@ -235,3 +236,39 @@ def test_run_archive_keeps_each_runs_latest_k_states():
   np.testing.assert_array_equal(archive.of(1)[:, 0], [2, 3, 4])
   np.testing.assert_array_equal(archive.of(0)[:, 0], [9])
   assert archive.counts.tolist() == [1, 3]
+
+
+def _ptf(seeds, options, config=None):
+  venv, ppo = _agent(seeds, config, task='reacher3/g')
+  return venv, agents.make('ptf', ppo.task, seeds, dict(
+      AUTHORS, **(config or {})), sources=SOURCES, options=options)
+
+
+def test_ptf_with_c1_zero_learns_as_ppo_on_the_segments_loop():
+  venv, ptf = _ptf([0, 3], {'c1': 0.0, 'learning_starts': 10})
+  log_ptf = loop.train(ptf, venv, 2, 5)
+  venv, ppo = _agent([0, 3], task='reacher3/g')
+  log_ppo = loop.train(ppo, venv, 2, 5)
+  np.testing.assert_allclose(log_ptf.returns, log_ppo.returns, rtol=1e-6)
+  for a, b in zip(list(ptf.actor.parameters()) + list(ptf.critic.parameters()),
+                  list(ppo.actor.parameters()) + list(ppo.critic.parameters()),
+                  strict=True):
+    torch.testing.assert_close(a, b)
+
+
+def test_ptf_distils_on_the_segments_loop_and_runs_batched_as_alone():
+  options = {'c1': 1.0, 'learning_starts': 10}
+  venv, together = _ptf([0, 5, 9], options)
+  log_together = loop.train(together, venv, 3, 5)
+  venv, alone = _ptf([5], options)
+  log_alone = loop.train(alone, venv, 1, 5)
+  np.testing.assert_allclose(log_together.returns[1], log_alone.returns[0],
+                             rtol=1e-5)
+  for a, b in zip(together.actor.parameters(), alone.actor.parameters(),
+                  strict=True):
+    torch.testing.assert_close(a[1], b[0], rtol=1e-4, atol=1e-5)
+  # The distillation pulled: the actor differs from PPO's with c1 = 0.
+  venv, plain = _ptf([5], {'c1': 0.0, 'learning_starts': 10})
+  loop.train(plain, venv, 1, 5)
+  assert not torch.allclose(alone.actor.layers[0].weight,
+                            plain.actor.layers[0].weight)

@@ -457,7 +457,8 @@ def test_distill_weight_is_fixed_and_selection_logged():
     assert m['selection/source'].shape == (2,)
     assert (m['losses/extra'] > 0).all()
   mb = {'src_mean': torch.zeros(2, 4, 3), 'src_std': torch.ones(2, 4, 3),
-        'src_mask': torch.ones(2, 4, 3), 'mean': torch.ones(2, 4, 3)}
+        'src_mask': torch.ones(2, 4, 3), 'mean': torch.ones(2, 4, 3),
+        'log_std': agent.log_std.detach()}
   early = agent.extra_actor_loss(mb)
   agent.num_updates[:] = 10_000  # No decay, unlike kickstart's.
   torch.testing.assert_close(agent.extra_actor_loss(mb), early)

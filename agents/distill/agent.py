@@ -90,7 +90,7 @@ class Distill(PPO):
   def extra_actor_loss(self, mb):
     return learning.distillation_loss(
         mb['src_mean'], mb['src_std'], mb['src_mask'], mb['mean'],
-        self.log_std, self.options.weight)
+        mb['log_std'], self.options.weight)
 
   def update(self):
     metrics = super().update()

@@ -254,11 +254,7 @@ class PPO(core.Agent):
     raw_obs, z, actions, log_prob, values = self._pending
     self._pending = None
     buf = self._buf
-    if self.config.loop == 'segments':
-      # Each run writes at its own step of its own segment.
-      t = (self._seg_len, np.arange(self.num_seeds))
-    else:
-      t = self._t
+    t = self.write_index
     buf['raw_obs'][t] = raw_obs
     buf['obs'][t] = z
     buf['actions'][t] = actions
@@ -284,6 +280,15 @@ class PPO(core.Agent):
       self._seg_ready = ended | (self._seg_len == self.config.rollout_length)
 
   # -- learning ----------------------------------------------------------------
+
+  @property
+  def write_index(self):
+    """Where the step being observed goes in [T, R, ...] rollout arrays: the
+    step `rollout_step`, or on the segments loop each run's own next step
+    (an index for `array[write_index] = value [R, ...]`)."""
+    if self.config.loop == 'segments':
+      return (self._seg_len.copy(), np.arange(self.num_seeds))
+    return self._t
 
   @property
   def rollout_step(self) -> int:
@@ -363,7 +368,10 @@ class PPO(core.Agent):
 
     `mb` holds the minibatch ([R, M, ...] float32 tensors: `obs` (as the
     networks see it), `actions`, `log_prob`, `advantages`, `returns`, and
-    every key of `batch_extras`) and `mean`, the actor's output on it.
+    every key of `batch_extras`), `mean` and `log_std`, the policy's on it
+    (see `distribution`). On the segments loop M is `rollout_length` and
+    `valid` [R, M] marks each run's segment: average over it
+    (`learning.sample_mean`).
     """
     del mb
     return torch.zeros(self.num_seeds)
@@ -403,8 +411,8 @@ class PPO(core.Agent):
       shuffled = {k: v[seeds, order] for k, v in batch.items()}
       for start in range(0, n, mb_size):
         mb = {k: v[:, start:start + mb_size] for k, v in shuffled.items()}
-        mean = self.actor(mb['obs'])
-        new_log_prob = learning.gaussian_log_prob(mean, self.log_std,
+        mean, log_std = self.distribution(mb['obs'])
+        new_log_prob = learning.gaussian_log_prob(mean, log_std,
                                                   mb['actions'])
         adv = mb['advantages']
         if cfg.norm_adv:
@@ -413,8 +421,9 @@ class PPO(core.Agent):
             new_log_prob, mb['log_prob'], adv, cfg.clip_coef)
         v_loss = learning.value_loss(self.critic(mb['obs']).squeeze(-1),
                                      mb['returns'])
-        entropy = learning.gaussian_entropy(self.log_std).squeeze(-1)
-        mb['mean'] = mean
+        # [R, 1] (Gaussian head) or [R, M] (per state): the mean over it.
+        entropy = learning.gaussian_entropy(log_std).mean(-1)
+        mb['mean'], mb['log_std'] = mean, log_std
         extra = self.extra_actor_loss(mb)
         per_seed = (pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
                     + extra)
@@ -481,6 +490,7 @@ class PPO(core.Agent):
 
     buf = self._buf
     obs = flat(buf['obs'])
+    extras = self.batch_extras(rollout)
     mean, log_std = self.distribution(obs)
     new_log_prob = learning.gaussian_log_prob(mean, log_std,
                                               flat(buf['actions']))
@@ -494,7 +504,14 @@ class PPO(core.Agent):
         0.5 * (self.critic(obs).squeeze(-1) - flat(returns)).pow(2))
     entropy = learning.gaussian_entropy(log_std)
     entropy = masked_mean(entropy.expand_as(valid))
-    per_seed = pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
+    mb = {'obs': obs, 'actions': flat(buf['actions']),
+          'log_prob': old_log_prob, 'advantages': adv,
+          'returns': flat(returns), 'mean': mean, 'log_std': log_std,
+          'valid': valid}
+    mb.update({k: flat(v) for k, v in extras.items()})
+    extra = self.extra_actor_loss(mb)
+    per_seed = (pg_loss + cfg.vf_coef * v_loss - cfg.ent_coef * entropy
+                + extra)
     mask = torch.as_tensor(ready)
     self.optimizer.zero_grad()
     # Runs that do not update contribute nothing and are not stepped.
@@ -509,8 +526,9 @@ class PPO(core.Agent):
     def shown(x):  # Metrics of the runs that updated; NaN for the others.
       return torch.where(mask, x.detach(), nan).double().numpy()
     return {'losses/policy': shown(pg_loss), 'losses/value': shown(v_loss),
-            'losses/entropy': shown(entropy), 'losses/grad_norm':
-            shown(grad_norm), 'updated': ready.astype(np.float64)}
+            'losses/entropy': shown(entropy), 'losses/extra': shown(extra),
+            'losses/grad_norm': shown(grad_norm),
+            'updated': ready.astype(np.float64)}
 
   # -- freezing ---------------------------------------------------------------
 

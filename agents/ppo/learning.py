@@ -97,3 +97,11 @@ def clipped_surrogate_loss(new_log_prob, old_log_prob, advantages, clip_coef):
 def value_loss(values, returns):
   """0.5 * mean squared error to the GAE returns, mean over the last axis."""
   return 0.5 * (values - returns).pow(2).mean(-1)
+
+
+def sample_mean(x, valid=None):
+  """Mean over the last axis [R, M] -> [R], or over the samples where
+  `valid` [R, M] is 1 (a run's segment on the segments loop)."""
+  if valid is None:
+    return x.mean(-1)
+  return (x * valid).sum(-1) / valid.sum(-1).clamp(min=1.0)

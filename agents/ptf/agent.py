@@ -34,6 +34,7 @@ import torch
 from agents import core
 from agents import networks
 from agents.ppo import PPO
+from agents.ppo import learning as ppo_learning
 from agents.ptf import learning
 from agents import sources as sources_lib
 from hetero_suite import checks
@@ -110,7 +111,6 @@ class PTF(PPO):
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     super().__init__(task, seeds, config)
-    core.check_rollout_loop(self, 'PTF')
     self.options = core.options_from(PTFOptions, options)
     if not sources:
       raise ValueError('PTF needs at least one source (source_id, path).')
@@ -196,7 +196,7 @@ class PTF(PPO):
     return super().act(obs, deterministic)
 
   def observe(self, transition):
-    t = self.rollout_step
+    t = self.write_index
     super().observe(transition)
     obs = np.asarray(transition.obs, dtype=np.float64)
     options = self._running_at_act
@@ -317,12 +317,12 @@ class PTF(PPO):
       d = self._common_dims
       ce = learning.gaussian_cross_entropy(
           mb['src_mean'][..., d], mb['src_std'][..., d], mb['mean'][..., d],
-          self.log_std[..., d])
+          mb['log_std'][..., d])
     else:  # Over the dims the running option's source drives (the mask).
       ce = learning.gaussian_cross_entropy(mb['src_mean'], mb['src_std'],
-                                           mb['mean'], self.log_std,
+                                           mb['mean'], mb['log_std'],
                                            mask=mb['src_mask'])
-    return weight * ce.mean(-1)
+    return weight * ppo_learning.sample_mean(ce, mb.get('valid'))
 
   def update(self):
     metrics = super().update()
@@ -330,5 +330,8 @@ class PTF(PPO):
       metrics['selection/counts'] = self._choices.copy()
       metrics['selection/source'] = self._choices.argmax(1).astype(float)
       metrics['options/epsilon'] = self.epsilon
-      self._choices[:] = 0
+      if 'updated' in metrics:  # Segments loop: the runs that updated.
+        self._choices[metrics['updated'] > 0] = 0
+      else:
+        self._choices[:] = 0
     return metrics
