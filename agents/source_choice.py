@@ -12,6 +12,7 @@ actions in target action dims. Sources are seen only through
 import dataclasses
 
 import numpy as np
+import torch
 
 from agents import sources as sources_lib
 from agents.apgt import selection
@@ -137,3 +138,17 @@ def source_actions(sources, selected, raw_obs, act_dim, clip=True):
       part[..., dims] = value
       full[:, runs] = part
   return mean, std, mask
+
+
+class SelectedSourceState:
+  """Checkpoints keep each run's chosen source (`self.selected` [R]); for
+  an agent built on PPO, listed before PPO among its bases."""
+
+  def state_dict(self):
+    state = super().state_dict()
+    state['selected'] = torch.as_tensor(self.selected)
+    return state
+
+  def load_state_dict(self, state):
+    super().load_state_dict(state)
+    self.selected = state['selected'].numpy().astype(np.int64).copy()

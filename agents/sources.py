@@ -187,18 +187,24 @@ def file_sha256(path) -> str:
   return digest.hexdigest()
 
 
-def load_sources(sources, task):
+def load_sources(sources, task, constant_inputs=None, agent=None):
   """`SourceModel`s for `task` from models or `(source_id, path)` pairs.
 
   Args:
     sources: a sequence of `SourceModel` (as the launcher passes them) or of
       `(source_id, checkpoint_path)` pairs.
     task: the target's `agents.TaskInfo`.
+    constant_inputs: how the models see the dims they never saw vary
+      (`CONSTANT_INPUTS`); None keeps each model's own.
+    agent: the name of the agent that needs them, for the error when there
+      are none; None allows none.
 
   Raises:
-    ValueError: for a model built for another target's dims, or a source
-      that does not fit the target.
+    ValueError: for no sources (with `agent`), a model built for another
+      target's dims, or a source that does not fit the target.
   """
+  if agent is not None and not sources:
+    raise ValueError(f'{agent} needs at least one source (source_id, path).')
   models = []
   for source in sources:
     if isinstance(source, SourceModel):
@@ -211,4 +217,6 @@ def load_sources(sources, task):
       source_id, path = source
       models.append(SourceModel(source_id, path, task.state_names,
                                 task.action_names))
+  if constant_inputs is not None:
+    models = [m.with_constant_inputs(constant_inputs) for m in models]
   return models

@@ -90,11 +90,8 @@ class APGT(PPO):
     """
     super().__init__(task, seeds, config)
     self.options = core.options_from(APGTOptions, options, alpha=alpha)
-    if not sources:
-      raise ValueError('APGT needs at least one source (source_id, path).')
-    self.sources = [
-        s.with_constant_inputs(self.options.source_constants)
-        for s in sources_lib.load_sources(sources, task)]
+    self.sources = sources_lib.load_sources(
+        sources, task, self.options.source_constants, agent='APGT')
     archive = (selection.RunArchive if self.config.loop == 'segments'
                else selection.Archive)
     self.archive = archive(self.num_seeds, task.obs_dim,

@@ -69,10 +69,8 @@ class Distill(PPO):
     super().__init__(task, seeds, config)
     core.check_rollout_loop(self, 'Distill')
     self.options = core.options_from(DistillOptions, options)
-    if not sources:
-      raise ValueError('Distill needs at least one source.')
-    self.sources = [s.with_constant_inputs(self.options.source_constants)
-                    for s in sources_lib.load_sources(sources, task)]
+    self.sources = sources_lib.load_sources(
+        sources, task, self.options.source_constants, agent='Distill')
     self._fixed = source_choice.source_index(self.sources,
                                              self.options.source)
     self.selected = np.full(self.num_seeds, self._fixed or 0, dtype=int)

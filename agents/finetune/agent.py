@@ -36,7 +36,6 @@ g'). The choice is made once and kept: every update reports it under
 import dataclasses
 
 import numpy as np
-import torch
 
 from agents import core
 from agents import source_choice
@@ -59,7 +58,7 @@ class FinetuneOptions(source_choice.SourceOptions):
   """
 
 
-class Finetune(PPO):
+class Finetune(source_choice.SelectedSourceState, PPO):
   """PPO whose runs start from a source's networks, rebuilt by surgery."""
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
@@ -81,10 +80,8 @@ class Finetune(PPO):
     super().__init__(task, seeds, config)
     core.check_rollout_loop(self, 'Finetune')
     self.options = core.options_from(FinetuneOptions, options)
-    if not sources:
-      raise ValueError('Finetune needs at least one source.')
-    self.sources = [s.with_constant_inputs(self.options.source_constants)
-                    for s in sources_lib.load_sources(sources, task)]
+    self.sources = sources_lib.load_sources(
+        sources, task, self.options.source_constants, agent='Finetune')
     for source in self.sources:  # Refused now, not at the first update.
       surgery.check_compatible(source, self.config, 'Finetune')
     fixed = source_choice.source_index(self.sources, self.options.source)
@@ -132,12 +129,3 @@ class Finetune(PPO):
     if metrics is not None:
       metrics['selection/source'] = self.selected.astype(np.float64)
     return metrics
-
-  def state_dict(self):
-    state = super().state_dict()
-    state['selected'] = torch.as_tensor(self.selected)
-    return state
-
-  def load_state_dict(self, state):
-    super().load_state_dict(state)
-    self.selected = state['selected'].numpy().astype(np.int64).copy()

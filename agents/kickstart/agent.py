@@ -61,9 +61,8 @@ class Kickstart(PPO):
     super().__init__(task, seeds, config)
     core.check_rollout_loop(self, 'Kickstart')
     self.options = core.options_from(KickstartOptions, options)
-    if not sources:
-      raise ValueError('Kickstart needs at least one source.')
-    self.sources = sources_lib.load_sources(sources, task)
+    self.sources = sources_lib.load_sources(sources, task,
+                                            agent='Kickstart')
     self.selected = np.zeros(self.num_seeds, dtype=int)
 
   def batch_extras(self, rollout):

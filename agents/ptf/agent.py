@@ -112,10 +112,8 @@ class PTF(PPO):
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     super().__init__(task, seeds, config)
     self.options = core.options_from(PTFOptions, options)
-    if not sources:
-      raise ValueError('PTF needs at least one source (source_id, path).')
-    self.sources = [s.with_constant_inputs(self.options.source_constants)
-                    for s in sources_lib.load_sources(sources, task)]
+    self.sources = sources_lib.load_sources(
+        sources, task, self.options.source_constants, agent='PTF')
     # Sources of other arms drive different target action dims (a reacher2
     # two motors, an insert4 four), so the distillation target is kept in
     # target dims. Where every source drives the same dims, the loss indexes

@@ -26,7 +26,6 @@ do for the other transfer agents.
 import dataclasses
 
 import numpy as np
-import torch
 
 from agents import core
 from agents import source_choice
@@ -47,7 +46,7 @@ class SourcePolicyOptions(source_choice.SourceOptions):
   """
 
 
-class SourcePolicy(PPO):
+class SourcePolicy(source_choice.SelectedSourceState, PPO):
   """A source's clipped mean action in the target's dims; no learning."""
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
@@ -68,10 +67,8 @@ class SourcePolicy(PPO):
     super().__init__(task, seeds, config)
     core.check_rollout_loop(self, 'SourcePolicy')
     self.options = core.options_from(SourcePolicyOptions, options)
-    if not sources:
-      raise ValueError('SourcePolicy needs at least one source.')
-    self.sources = [s.with_constant_inputs(self.options.source_constants)
-                    for s in sources_lib.load_sources(sources, task)]
+    self.sources = sources_lib.load_sources(
+        sources, task, self.options.source_constants, agent='SourcePolicy')
     for source in self.sources:
       surgery.check_compatible(source, self.config, 'SourcePolicy')
     self.selected = np.full(self.num_seeds, -1, dtype=np.int64)
@@ -129,12 +126,3 @@ class SourcePolicy(PPO):
     self.num_updates += ~self.frozen
     metrics['selection/source'] = self.selected.astype(np.float64)
     return metrics
-
-  def state_dict(self):
-    state = super().state_dict()
-    state['selected'] = torch.as_tensor(self.selected)
-    return state
-
-  def load_state_dict(self, state):
-    super().load_state_dict(state)
-    self.selected = state['selected'].numpy().astype(np.int64).copy()
