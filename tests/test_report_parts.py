@@ -136,3 +136,12 @@ def test_report_entry_point_is_quiet_without_a_display(tmp_path):
   # A report of a reference: its selection plot from the per-phase shares.
   assert (tmp_path / 'selection.png').exists()
   assert (tmp_path / 'report.md').read_text().startswith('# reacher3')
+
+
+def test_a_file_that_is_no_report_is_named_without_out():
+  proc = subprocess.run([sys.executable, '-m', 'launch.report', 'README.md'],
+                        capture_output=True, text=True, cwd=ROOT, check=False)
+  assert proc.returncode != 0 and 'Traceback' not in proc.stderr
+  assert proc.stderr.strip() == (
+      'error: README.md is neither a workdir nor a report.json (a '
+      'report.json has "experiment" and "results").')
