@@ -58,10 +58,16 @@ NOT_CLAIMED = "not claimed: the paper's table shows no such difference"
 
 def judge(results, paired=True):
   """Rows {claim, table, phase, method, paper, difference, ci95, verdict};
-  `paper` is the paper's own difference from PPO in that cell."""
+  `paper` is the paper's own difference from PPO in that cell. Claims
+  about methods the results do not hold at all are left out."""
   rows = []
   tables = baselines.paper_tables()
+  present = {r['method'] for r in results}
   for claim, methods, sign, phases in CLAIMS:
+    # A claim about methods the inputs do not hold is not judged (a study
+    # of PPO and PTF alone, say); one held on only some targets is an
+    # error (`effects._per_run`).
+    methods = [m for m in methods if m in present]
     for table, targets in TABLES.items():
       paper_ppo = np.asarray(tables[table]['rows']['ppo']['success'])
       for phase in phases:

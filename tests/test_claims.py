@@ -128,3 +128,11 @@ def test_cells_beside_the_paper_and_claims_the_table_does_not_make():
              for r in claims.judge(_results(success))}
   assert claimed[('III', 'end', 'apgt_a0.5')] == claims.NOT_CLAIMED
   assert claimed[('IV', 'end', 'apgt_a0.5')] == 'reproduced'
+
+
+def test_claims_about_methods_not_run_are_left_out():
+  results = [r for r in _results(lambda m, t: [0.5] * 5)
+             if r['method'] in ('ppo', 'ptf')]
+  rows = claims.judge(results)
+  assert {r['method'] for r in rows} == {'ptf'}
+  assert {r['method'] for r in effects.cells(results)} == {'ptf'}
