@@ -146,6 +146,11 @@ def build_results(groups, time_limit=None, protocol=None,
                            if r.get('commit')}),
         'commands': sorted({r['command'] for r in g['records']
                             if r.get('command')}),
+        # The source models of the sweep (by SHA-256), as its records hold
+        # them: what a transfer method's numbers came from.
+        'source_sha256': dict(sorted(
+            (k, v) for r in g['records']
+            for k, v in (r.get('source_sha256') or {}).items())),
     }
     results.append(entry)
   return results
