@@ -115,6 +115,11 @@ class SourceModel:
       raise ValueError(f'Source {source_id} ({path}) does not fit the '
                        f'target: {err}') from None
     cfg = payload['config']
+    if cfg.get('policy_head', 'gaussian') != 'gaussian':
+      raise ValueError(f'Source model {path!r} has the '
+                       f'{cfg["policy_head"]!r} policy head; a source model '
+                       "is a PPO run with the 'gaussian' head (export one "
+                       'trained under the paper or gae protocol).')
     self.config = dict(cfg)
     state = payload['state']
     generator = [torch.Generator().manual_seed(0)]

@@ -17,6 +17,7 @@ from agents import loop
 from agents import networks
 from agents.apgt import selection
 from agents.ppo import PPOConfig
+from agents.sources import SourceModel
 from configs import protocols
 from configs import reacher3
 from tests.test_launch import ROOT
@@ -272,3 +273,12 @@ def test_ptf_distils_on_the_segments_loop_and_runs_batched_as_alone():
   loop.train(plain, venv, 1, 5)
   assert not torch.allclose(alone.actor.layers[0].weight,
                             plain.actor.layers[0].weight)
+
+
+def test_a_run_of_the_authors_head_is_refused_as_a_source(tmp_path):
+  venv, agent = _agent([0])
+  path = str(tmp_path / 'authors.pt')
+  agent.save(path, seed_indices=[0])
+  with pytest.raises(ValueError, match="'tanh_softplus' policy head"):
+    SourceModel('reacher2/g', path, agent.task.state_names,
+                agent.task.action_names)
