@@ -136,11 +136,13 @@ def markdown(rows, groups, selection_rows, cells, paired=True):
                  f'{r["verdict"]} |')
   lines += ['', '| claim | table | verdict |', '|---|---|---|']
   lines += [f'| {c} | {t} | {v} |' for (c, t), v in groups.items()]
-  lines += ['', f'Source selection ({SELECTION_METHOD}; share of the right '
-            'sources in the phase holding episode 500):', '',
-            '| target | right sources | share | verdict |', '|---|---|---:|---|']
-  lines += [f'| {s["target"]} | {", ".join(s["right_sources"])} | '
-            f'{s["share"]:.2f} | {s["verdict"]} |' for s in selection_rows]
+  if selection_rows:
+    lines += ['', f'Source selection ({SELECTION_METHOD}; share of the right '
+              'sources in the phase holding episode 500):', '',
+              '| target | right sources | share | verdict |',
+              '|---|---|---:|---|']
+    lines += [f'| {s["target"]} | {", ".join(s["right_sources"])} | '
+              f'{s["share"]:.2f} | {s["verdict"]} |' for s in selection_rows]
   lines += ['', effects.markdown(cells, paired)]
   return '\n'.join(lines)
 
