@@ -31,7 +31,7 @@ class SourceOptions:
   """
 
   source: str = ''
-  source_constants: str = 'mean'
+  source_constants: str = sources_lib.DEFAULT_CONSTANT_INPUTS
 
   def __post_init__(self):
     if not isinstance(self.source, str):

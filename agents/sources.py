@@ -42,6 +42,10 @@ CONSTANT_VAR = 1e-6
 # How each ranks target states against the target's own critic is measured
 # by `python -m launch.sources_quality` (docs/agents.md).
 CONSTANT_INPUTS = ('clip', 'mean', 'centre')
+# The default rule of every agent that reads sources, decided by the
+# selection criterion written in configs/base.py (`python -m
+# launch.input_rules`; docs/results.md).
+DEFAULT_CONSTANT_INPUTS = 'mean'
 
 
 def check_constant_inputs(mode, name='source_constants'):

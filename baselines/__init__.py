@@ -46,8 +46,8 @@ SOURCE_TASKS = ('reacher2/G1', 'reacher2/G2', 'reacher2/G3', 'reacher2/G4')
 
 
 def shipped_sources_dir(protocol='gae'):
-  """The shipped source models of a protocol: `sources/` (GAE) or
-  `sources/<protocol>/` (e.g. the paper protocol's, trained under it)."""
+  """The shipped source models trained under a protocol: `sources/` (GAE)
+  or `sources/<protocol>/` (the paper protocol's, trained under it)."""
   if protocol in (None, 'gae', 'custom'):
     return SOURCES_DIR
   if protocol == 'authors':  # No models of its own: the paper protocol's.
@@ -55,10 +55,26 @@ def shipped_sources_dir(protocol='gae'):
   return os.path.join(SOURCES_DIR, protocol)
 
 
+# The set each protocol transfers from by default, by the criterion written
+# in configs/base.py (the highest mean explained variance of the sources'
+# own critics among the sets whose every source succeeds at least 0.8):
+# the GAE-trained set for every protocol.
+DEFAULT_SOURCES_TRAINED_UNDER = {'gae': 'gae', 'paper': 'gae',
+                                 'authors': 'gae', 'custom': 'gae'}
+
+
+def default_sources_dir(protocol='gae'):
+  """The source models a protocol transfers from when `sources_dir` is
+  empty (`DEFAULT_SOURCES_TRAINED_UNDER`)."""
+  return shipped_sources_dir(
+      DEFAULT_SOURCES_TRAINED_UNDER.get(protocol or 'gae', protocol))
+
+
 def source_path(task_id, directory=None, protocol='gae'):
   """Where the source model of `task_id` lives, e.g. reacher2_G1.pt.
 
-  `directory` None or empty: the shipped models of `protocol`.
+  `directory` None or empty: the models `protocol` transfers from by
+  default (`default_sources_dir`).
   """
-  return os.path.join(directory or shipped_sources_dir(protocol),
+  return os.path.join(directory or default_sources_dir(protocol),
                       task_id.replace('/', '_') + '.pt')

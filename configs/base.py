@@ -17,11 +17,9 @@ the transfer runs that apply them:
   reaches a deterministic success of at least 0.8 on its own task.
   Measured, the GAE set explains 0.82 on average (0.64-0.92) and the paper
   set 0.58 (0.34-0.80), both above 0.8 in success: the criterion picks the
-  GAE-trained set for both protocols. The paper protocol's default
-  (`sources_dir` empty) still points at `baselines/sources/paper/` until
-  the reference scores are regenerated under the new defaults, so that the
-  shipped scores match the defaults that made them; until then
-  `--config.sources_dir=baselines/sources` selects the chosen set.
+  GAE-trained set for both protocols, and `sources_dir` empty means it
+  (`baselines.default_sources_dir`);
+  `--config.sources_dir=baselines/sources/paper` selects the other.
 - Input rule: the default is the rule under which apgt_a0.5 (20 runs, the
   chosen sources, the default protocol) selects the paper's right sources
   (G1 for g, G1 or G4 for g': Figs. 9, 13, 17 and 21) with a share above
@@ -35,6 +33,7 @@ import ml_collections
 from ml_collections import config_dict
 
 from agents.ppo.config import PPOConfig
+from agents.sources import DEFAULT_CONSTANT_INPUTS
 from agents.ptf.agent import PTFOptions
 from configs import protocols
 
@@ -58,8 +57,10 @@ def get_config(protocol=protocols.DEFAULT):
   config.targets = 'reacher3/g'  # Comma-separated target task ids.
   config.sources = SOURCES  # Comma-separated source task ids (Sec. IV-B).
   # Directory of the source models, one `<domain>_<task>.pt` per source;
-  # empty: the shipped models of the protocol (baselines/sources/ for gae,
-  # baselines/sources/paper/ for paper, in the installed package).
+  # empty: the shipped set the criterion above picks for the protocol
+  # (`baselines.default_sources_dir`: baselines/sources/, trained under GAE,
+  # for every protocol); baselines/sources/paper/ holds the set trained
+  # under the paper protocol.
   config.sources_dir = ''
   config.methods = PAPER_METHODS  # Comma-separated method names.
   config.num_seeds = 20  # Independent runs per method and target (paper: 20).
@@ -92,7 +93,7 @@ def get_config(protocol=protocols.DEFAULT):
       # 'centre' (minus its mean, unscaled and unclipped: as a source
       # trained without normalisation); see agents/sources.py and
       # docs/results.md.
-      'source_constants': 'mean',
+      'source_constants': DEFAULT_CONSTANT_INPUTS,
   })
   # PTF (Yang et al. 2020), defaults from the authors' code; see
   # agents/ptf/agent.py:PTFOptions for where each comes from.
@@ -111,7 +112,8 @@ def get_config(protocol=protocols.DEFAULT):
       # The source every run starts from; '': eq. (10) on the first
       # rollout, whose returns stand in for the untrained target critic.
       'source': '',
-      'source_constants': 'mean',  # How transplanted nets see fixed dims.
+      # How the transplanted networks see fixed dims.
+      'source_constants': DEFAULT_CONSTANT_INPUTS,
   })
   # kickstart (agents/kickstart): the docs/plugins.md example, registered.
   config.kickstart = ml_collections.ConfigDict({
@@ -123,14 +125,14 @@ def get_config(protocol=protocols.DEFAULT):
   config.source_policy = ml_collections.ConfigDict({
       # The source every run acts with; '': eq. (10) on the first rollout.
       'source': '',
-      'source_constants': 'mean',  # How the source sees fixed dims.
+      'source_constants': DEFAULT_CONSTANT_INPUTS,  # How it sees fixed dims.
   })
   # distill (agents/distill): PPO + weight * H(pi_S, pi_theta), no decay.
   config.distill = ml_collections.ConfigDict({
       'weight': 0.1,  # The fixed distillation weight (kickstart's first).
       # The source every run distils from; '': eq. (10) at every update.
       'source': '',
-      'source_constants': 'mean',  # How the source sees fixed dims.
+      'source_constants': DEFAULT_CONSTANT_INPUTS,  # How it sees fixed dims.
   })
   # The section handed as `options` to any other agent (registered, or
   # named by import path) whose factory takes `options`. Declare its keys in

@@ -106,11 +106,12 @@ def group_verdicts(rows):
           for k, v in out.items()}
 
 
-def selection(results, episodes_at=500):
-  """Share of the right sources in the phase holding `episodes_at`."""
+def selection(results, episodes_at=500, method=SELECTION_METHOD):
+  """Share of the right sources in the phase holding `episodes_at`, per
+  target of `method`."""
   rows = []
   for r in results:
-    if r['method'] != SELECTION_METHOD or not r.get('selection'):
+    if r['method'] != method or not r.get('selection'):
       continue
     # The sources on the goal nearest the target's (Sec. IV-B): G1 for g,
     # G1 and G4 for g', which lies between them.

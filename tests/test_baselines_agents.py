@@ -48,7 +48,8 @@ def _info(task='reacher3/g'):
 
 def _sources(protocol='gae', task='reacher3/g'):
   info = _info(task)
-  return [SourceModel(s, baselines.source_path(s, '', protocol),
+  return [SourceModel(s, baselines.source_path(
+      s, baselines.shipped_sources_dir(protocol)),
                       info.state_names, info.action_names) for s in IDS]
 
 
@@ -189,8 +190,9 @@ def test_source_actions_in_target_dims():
 @pytest.mark.parametrize('protocol', ['gae', 'paper'])
 @pytest.mark.parametrize('rule', ['mean', 'clip', 'centre'])
 def test_finetune_starts_as_the_source(protocol, rule):
-  # A reacher3 target from each reacher2 source (the shipped sets: gae's in
-  # baselines/sources/, the paper protocol's in baselines/sources/paper/).
+  # A reacher3 target from each reacher2 source of each shipped set (trained
+  # under gae in baselines/sources/, under the paper protocol in
+  # baselines/sources/paper/).
   sources = _sources(protocol)
   info = _info()
   rng = np.random.default_rng(1)

@@ -84,13 +84,21 @@ def test_paper_table_cli_from_reference_scores(tmp_path):
       '| ') and '(' in line]) == 6  # The paper's six methods.
 
 
-def test_each_protocol_has_its_shipped_sources():
+def test_every_protocol_transfers_from_the_chosen_set_by_default():
   import baselines  # pylint: disable=import-outside-toplevel
+  # The criterion of configs/base.py picks the GAE-trained set for every
+  # protocol; the paper protocol's own set stays selectable.
   for protocol, sub in (('gae', ''), ('paper', 'paper')):
-    path = baselines.source_path('reacher2/G1', '', protocol)
-    assert path == os.path.join(baselines.SOURCES_DIR, sub, 'reacher2_G1.pt')
-    assert os.path.exists(path)
-  # An experiment under the paper protocol transfers from those.
+    assert baselines.source_path('reacher2/G1', '', protocol) == os.path.join(
+        baselines.SOURCES_DIR, 'reacher2_G1.pt')
+    trained = os.path.join(baselines.shipped_sources_dir(protocol),
+                           'reacher2_G1.pt')
+    assert trained == os.path.join(baselines.SOURCES_DIR, sub,
+                                   'reacher2_G1.pt')
+    assert os.path.exists(trained)
   config = insert4.get_config('paper')
+  assert experiment.build(config).source_path('reacher2/G4') == (
+      os.path.join(baselines.SOURCES_DIR, 'reacher2_G4.pt'))
+  config.sources_dir = baselines.shipped_sources_dir('paper')
   assert experiment.build(config).source_path('reacher2/G4').endswith(
       os.path.join('sources', 'paper', 'reacher2_G4.pt'))

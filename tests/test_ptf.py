@@ -133,7 +133,8 @@ def test_masked_cross_entropy_keeps_the_driven_dims():
 def test_sources_of_different_arms_drive_their_own_dims():
   # The ladder's mix: a reacher2 source drives motors 0-1 of an insert5,
   # an insert3 source motors 0-2.
-  sources = [(t, baselines.source_path(t, protocol='paper'))
+  sources = [(t, baselines.source_path(
+                 t, baselines.shipped_sources_dir('paper')))
              for t in ('reacher2/G1', 'insert3/g')]
   venv = hetero_suite.VectorEnv.for_seeds('insert5', 'g', [0], 2)
   info = agents.TaskInfo('insert5/g', venv.state_spec.names,

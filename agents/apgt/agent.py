@@ -56,7 +56,7 @@ class APGTOptions:
   alpha: float = 0.5
   archive_size: int = 1024
   advantage: str = 'gae'
-  source_constants: str = 'mean'
+  source_constants: str = sources_lib.DEFAULT_CONSTANT_INPUTS
 
   def __post_init__(self):
     if not 0.0 <= self.alpha <= 1.0:

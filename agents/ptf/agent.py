@@ -79,7 +79,7 @@ class PTFOptions:
   c3: float = 5e-4
   xi: Optional[float] = None
   option_grad_clip: float = 0.2
-  source_constants: str = 'mean'
+  source_constants: str = sources_lib.DEFAULT_CONSTANT_INPUTS
 
   def __post_init__(self):
     for name in ('option_hidden', 'option_batch', 'target_update_every',

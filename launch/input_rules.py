@@ -1,0 +1,247 @@
+"""The source-input rules side by side on the paper's eight targets.
+
+    python -m launch.input_rules STUDY_DIR [--out=DIR] [--method=apgt_a0.5]
+
+A source sees the target's values of the state dims it never saw vary
+through one of `agents.sources.CONSTANT_INPUTS` ('clip', 'mean', 'centre').
+STUDY_DIR holds one workdir per rule and experiment, `STUDY_DIR/<rule>/
+<experiment>`, as the study's commands write them (docs/results.md):
+
+    python -m launch.run --config=configs/reacher3.py \
+        --config.methods=apgt_a0.25,apgt_a0.5 \
+        --config.apgt.source_constants=clip \
+        --workdir=STUDY_DIR/clip/reacher3
+
+The rule is decided by source selection, not by the gain (the criterion
+written in configs/base.py before the study ran, `choose`): the rule under
+which `--method` selects the paper's right sources (G1 for g, G1 or G4 for
+g': Figs. 9, 13, 17 and 21) with a share above 0.5 in the phase holding
+episode 500 on the most targets wins; a tie goes to the higher mean share,
+and a tie in that to the rule first in `CONSTANT_INPUTS` ('clip', the
+literal one). The gains are reported beside it: each method's success minus
+PPO's, per target and per table (III, IV), at the 40% phase and at the
+end, with paired stratified-bootstrap 95% intervals. PPO does not read
+sources, so its runs are the shipped reference scores of the workdirs'
+protocol (`ref:<experiment>`), which must share their episodes and time
+limit. Writes `input_rules.md` and `.json` to `--out`.
+"""
+
+import json
+import os
+
+from absl import app
+from absl import flags
+import numpy as np
+
+import baselines
+from agents.sources import CONSTANT_INPUTS
+from hetero_suite import atomic
+from launch import claims
+from launch import results as results_lib
+from launch import stats
+
+PHASES = {'40%': 1, 'end': 4}
+METHODS = ('apgt_a0.25', 'apgt_a0.5')
+
+
+def choose(shares):
+  """The rule the selection criterion picks (configs/base.py).
+
+  Args:
+    shares: {rule: {target: share of the right sources in the phase holding
+      episode 500}}, every rule over the same targets.
+
+  Returns:
+    (rule, {rule: (targets above 0.5, mean share)}).
+
+  Raises:
+    ValueError: for no rules, an unknown rule, or rules over other targets.
+  """
+  if not shares:
+    raise ValueError('No rules to choose from.')
+  unknown = sorted(set(shares) - set(CONSTANT_INPUTS))
+  if unknown:
+    raise ValueError(f'Unknown rules {unknown}; valid: '
+                     f'{", ".join(CONSTANT_INPUTS)}.')
+  targets = {frozenset(s) for s in shares.values()}
+  if len(targets) != 1:
+    raise ValueError('Every rule needs the same targets, got '
+                     + '; '.join(f'{r}: {sorted(s)}' for r, s in
+                                 shares.items()) + '.')
+  score = {rule: (sum(v > 0.5 for v in s.values()),
+                  float(np.mean(list(s.values()))))
+           for rule, s in shares.items()}
+  # Sorted by CONSTANT_INPUTS' order first, so that max's first maximum
+  # breaks a full tie towards 'clip'.
+  order = [r for r in CONSTANT_INPUTS if r in score]
+  return max(order, key=lambda r: score[r]), score
+
+
+def _ppo_reference(experiment, protocol, results):
+  """The shipped PPO results of `experiment` under `protocol`, checked
+  against the workdir's `results` (same episodes and time limit)."""
+  path = results_lib.reference_path(experiment, protocol)
+  with open(path) as f:
+    ppo = [r for r in json.load(f)['results'] if r['method'] == 'ppo']
+  for r in results:
+    for p in ppo:
+      if p['target'] == r['target'] and (
+          p['episodes'], p.get('time_limit'), p.get('protocol')) != (
+              r['episodes'], r.get('time_limit'), r.get('protocol')):
+        raise ValueError(
+            f'{r["target"]}: the workdir ran {r["episodes"]} episodes of '
+            f'{r.get("time_limit")} s under {r.get("protocol")}, the PPO '
+            f'reference {path} {p["episodes"]} of {p.get("time_limit")} s '
+            f'under {p.get("protocol")}.')
+  return ppo
+
+
+def gather(study_dir):
+  """{rule: results of its workdirs with PPO's reference beside them}.
+
+  Raises:
+    ValueError: for a directory without rule folders, or a folder that is
+      not a finished workdir.
+  """
+  rules = [r for r in CONSTANT_INPUTS
+           if os.path.isdir(os.path.join(study_dir, r))]
+  if not rules:
+    raise ValueError(f'{study_dir} holds none of the rule folders '
+                     f'{", ".join(CONSTANT_INPUTS)}.')
+  out = {}
+  for rule in rules:
+    results = []
+    for experiment in sorted(os.listdir(os.path.join(study_dir, rule))):
+      path = os.path.join(study_dir, rule, experiment)
+      _, own, _, _ = results_lib.load_input(path)
+      protocol = results_lib.workdir_protocol(path)
+      results += [r for r in own if r['method'] != 'ppo']
+      results += _ppo_reference(experiment, protocol, own)
+    out[rule] = results
+  return out
+
+
+def _per_run(results, method, target, phase):
+  entry = next((r for r in results if (r['target'], r['method'])
+                == (target, method)), None)
+  if entry is None:
+    raise ValueError(f'No {method} runs on {target}.')
+  return np.asarray(results_lib.phase_scores(entry, phase))
+
+
+def gains(results, method, targets):
+  """{phase: (difference, lo, hi)} of `method` minus PPO, averaged over
+  `targets` (one target: that target's own), paired bootstrap."""
+  return {name: stats.stratified_mean_diff(
+      [_per_run(results, method, t, k) for t in targets],
+      [_per_run(results, 'ppo', t, k) for t in targets], paired=True)
+          for name, k in PHASES.items()}
+
+
+def study(study_dir, method='apgt_a0.5'):
+  """`study_of` the workdirs under `study_dir` (`gather`)."""
+  return study_of(gather(study_dir), method)
+
+
+def study_of(by_rule, method='apgt_a0.5'):
+  """The study's json data: per rule and method, per target and table,
+  the selection share and the gains; and the rule `choose` picks on
+  `method`.
+
+  Args:
+    by_rule: {rule: results (`results.build_results` entries) of the
+      methods and of PPO on the same targets}.
+  """
+  tables = {name: spec['targets']
+            for name, spec in baselines.paper_tables().items()}
+  data = {'method': method, 'rules': {}}
+  shares = {}
+  for rule, results in by_rule.items():
+    data['rules'][rule] = {}
+    for m in sorted({r['method'] for r in results} & set(METHODS)):
+      rows = {row['target']: row for row in claims.selection(results,
+                                                             method=m)}
+      cells = {}
+      for target in sorted(rows):
+        cells[target] = {'share': rows[target]['share'],
+                         'right_sources': rows[target]['right_sources'],
+                         'gains': gains(results, m, [target])}
+      table_gains = {name: gains(results, m, targets)
+                     for name, targets in tables.items()
+                     if all(t in rows for t in targets)}
+      data['rules'][rule][m] = {'targets': cells, 'tables': table_gains}
+      if m == method:
+        shares[rule] = {t: c['share'] for t, c in cells.items()}
+    sha = {k: v for r in results for k, v in
+           (r.get('source_sha256') or {}).items()}
+    data['rules'][rule]['source_sha256'] = dict(sorted(sha.items()))
+  rule, score = choose(shares)
+  data['chosen'] = rule
+  data['score'] = {r: {'targets_above_half': n, 'mean_share': s}
+                   for r, (n, s) in score.items()}
+  return data
+
+
+def _gain(g):
+  d, lo, hi = g
+  return f'{d:+.2f} [{lo:+.2f}, {hi:+.2f}]'
+
+
+def markdown(data):
+  """Per method: a row per target and table, a column per rule."""
+  rules = list(data['rules'])
+  lines = [f'Chosen rule: **{data["chosen"]}** (on {data["method"]}: '
+           + '; '.join(f'{r} {s["targets_above_half"]} targets above 0.5, '
+                       f'mean share {s["mean_share"]:.2f}'
+                       for r, s in data['score'].items()) + ').', '']
+  methods = sorted({m for r in rules for m in data['rules'][r]
+                    if m in METHODS})
+  for m in methods:
+    lines += [f'### {m}', '',
+              '| target | ' + ' | '.join(rules) + ' |',
+              '|---|' + '---|' * len(rules)]
+    targets = sorted(data['rules'][rules[0]][m]['targets'])
+    for t in targets:
+      cells = []
+      for r in rules:
+        c = data['rules'][r][m]['targets'][t]
+        cells.append(f'{c["share"]:.2f} · {_gain(c["gains"]["40%"])} · '
+                     f'{_gain(c["gains"]["end"])}')
+      lines.append(f'| {t} | ' + ' | '.join(cells) + ' |')
+    for table in data['rules'][rules[0]][m]['tables']:
+      cells = [f'· {_gain(data["rules"][r][m]["tables"][table]["40%"])} · '
+               f'{_gain(data["rules"][r][m]["tables"][table]["end"])}'
+               for r in rules]
+      lines.append(f'| Table {table} | ' + ' | '.join(cells) + ' |')
+    lines.append('')
+  lines.append('Each cell: the share of the right sources (G1 for g, G1 and '
+               'G4 for g\') in the phase holding episode 500 · success minus '
+               'PPO\'s at 40% · at the end, with paired stratified-bootstrap '
+               '95% intervals; 20 runs each; PPO from the shipped reference '
+               'scores.')
+  return '\n'.join(lines) + '\n'
+
+
+def main(argv):
+  if len(argv) != 2:
+    raise SystemExit('error: give one study directory (STUDY_DIR/<rule>/'
+                     '<experiment>).')
+  try:
+    data = study(argv[1], flags.FLAGS.method)
+  except (ValueError, OSError) as err:
+    raise SystemExit(f'error: {err}') from None
+  out = flags.FLAGS.out
+  os.makedirs(out, exist_ok=True)
+  text = markdown(data)
+  with atomic.atomic_open(os.path.join(out, 'input_rules.md'), 'w') as f:
+    f.write(text)
+  with atomic.atomic_open(os.path.join(out, 'input_rules.json'), 'w') as f:
+    json.dump(data, f, indent=1)
+  print(text)
+
+
+if __name__ == '__main__':
+  flags.DEFINE_string('out', '.', 'Where input_rules.md and .json go.')
+  flags.DEFINE_enum('method', 'apgt_a0.5', list(METHODS),
+                    'The method whose selection decides the rule.')
+  app.run(main)
