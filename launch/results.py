@@ -124,6 +124,10 @@ def build_results(groups, time_limit=None, protocol=None,
         'protocol': protocol,
         'budget_unit': budget_unit,
         'env_steps': int(g['env_steps']),
+        # How the runs were batched into jobs: a run's numbers are the same
+        # alone or batched only up to float32 rounding of batched matmuls,
+        # so a bit-for-bit rerun (`launch.reproduce`) batches them alike.
+        'job_seeds': [list(r['seeds']) for r in g['records']],
         'phases': {'reward': phase_means(g['returns']),
                    'success': phase_means(g['success']),
                    # Each run's mean success in each phase, [runs][5].
@@ -146,8 +150,8 @@ def build_results(groups, time_limit=None, protocol=None,
                            if r.get('commit')}),
         'commands': sorted({r['command'] for r in g['records']
                             if r.get('command')}),
-        # The source models of the sweep (by SHA-256), as its records hold
-        # them: what a transfer method's numbers came from.
+        # The source models its jobs read (by SHA-256; none for PPO): what
+        # a transfer method's numbers came from.
         'source_sha256': dict(sorted(
             (k, v) for r in g['records']
             for k, v in (r.get('source_sha256') or {}).items())),
