@@ -19,7 +19,10 @@ setuptools.setup(
                                'claims/*/*', 'leaderboard/*',
                                'diagnostics/*/*.json',
                                'diagnostics/*/*/*.json', 'ladder/*.md',
-                               'ladder/*/*']},
+                               'ladder/*/*', 'input_rules/*',
+                               'input_rules/*/*.json',
+                               'diagnostics/*/*/*.md',
+                               'diagnostics/*/*/*/*.json']},
     python_requires='>=3.10',
     install_requires=[
         'dm-control>=1.0.52',

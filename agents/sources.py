@@ -24,11 +24,12 @@ from hetero_suite import specs
 # at about 2e-9, the residue of the normaliser's prior (var 1 at count 1e-4).
 CONSTANT_VAR = 1e-6
 # How a source sees target values of the dims it never saw vary:
-# - 'mean' (the default): at the value it saw (0 after normalisation), so it
+# - 'mean': at the value it saw (0 after normalisation), so it
 #   evaluates the target state as if the goal were its own, while the
 #   relative dims (the fingertip-to-goal vector) still carry the target's
 #   goal;
-# - 'clip': through its own normaliser, as trained; any value but the one it
+# - 'clip' (the default, `DEFAULT_CONSTANT_INPUTS`): through its own
+#   normaliser, as trained; any value but the one it
 #   saw lands on the +-10 clip (a g' target's goal seen by a G1 source), so
 #   V_S there is the critic far outside its data. How the two compare is
 #   measured in docs/results.md;
@@ -45,7 +46,7 @@ CONSTANT_INPUTS = ('clip', 'mean', 'centre')
 # The default rule of every agent that reads sources, decided by the
 # selection criterion written in configs/base.py (`python -m
 # launch.input_rules`; docs/results.md).
-DEFAULT_CONSTANT_INPUTS = 'mean'
+DEFAULT_CONSTANT_INPUTS = 'clip'
 
 
 def check_constant_inputs(mode, name='source_constants'):
@@ -81,8 +82,8 @@ class SourceModel:
       training (running variance below `CONSTANT_VAR`).
     constant_inputs: how those dims see target values (`CONSTANT_INPUTS`:
       'mean' at the source's mean, 'clip' through its normaliser, 'centre'
-      minus its mean in raw units); 'mean' as loaded, see
-      `with_constant_inputs`.
+      minus its mean in raw units); `DEFAULT_CONSTANT_INPUTS` ('clip') as
+      loaded, see `with_constant_inputs`.
   Methods:
     value(target_obs): V_S on target states.
     policy(target_obs): the source policy's mean and std on target states.
@@ -142,7 +143,7 @@ class SourceModel:
     self.obs_norm.load_state_dict(
         {k: v[:1].numpy() for k, v in state['obs_norm'].items()})
     self.constant_dims = self.obs_norm.var[0] < CONSTANT_VAR
-    self.constant_inputs = 'mean'
+    self.constant_inputs = DEFAULT_CONSTANT_INPUTS
 
   def with_constant_inputs(self, mode) -> 'SourceModel':
     """A copy (sharing the frozen networks) that sees constant dims by `mode`.

@@ -26,7 +26,12 @@ the transfer runs that apply them:
   0.5 in the phase holding episode 500 on the most of the eight targets of
   Tables III and IV (`launch.claims`' selection rows); a tie goes to the
   higher mean share over the eight, and a tie in that to 'clip', the
-  literal rule.
+  literal rule. Measured (`python -m launch.input_rules
+  baselines/input_rules`, 20 runs per rule and target): every rule selects
+  the right sources on all eight targets (shares 0.51-1.00), and the mean
+  share breaks the tie: 'clip' 0.95, 'mean' 0.85, 'centre' 0.85. The
+  default is 'clip' (`agents.sources.DEFAULT_CONSTANT_INPUTS`), for every
+  agent that reads sources.
 """
 
 import ml_collections
@@ -88,10 +93,10 @@ def get_config(protocol=protocols.DEFAULT):
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).
       'advantage': 'gae',  # 'gae' (blend TD errors, then GAE) or 'one_step'.
       # How a source sees target values of dims it never saw vary (a fixed-
-      # goal source's goal dims): 'mean' (at its own value), 'clip' (its
-      # normaliser, as trained: any other goal hits the +-10 clip) or
-      # 'centre' (minus its mean, unscaled and unclipped: as a source
-      # trained without normalisation); see agents/sources.py and
+      # goal source's goal dims): 'clip' (the default: its normaliser, as
+      # trained: any other goal hits the +-10 clip), 'mean' (at its own
+      # value) or 'centre' (minus its mean, unscaled and unclipped: as a
+      # source trained without normalisation); see agents/sources.py and
       # docs/results.md.
       'source_constants': DEFAULT_CONSTANT_INPUTS,
   })

@@ -4,8 +4,10 @@
 
 A source sees the target's values of the state dims it never saw vary
 through one of `agents.sources.CONSTANT_INPUTS` ('clip', 'mean', 'centre').
-STUDY_DIR holds one workdir per rule and experiment, `STUDY_DIR/<rule>/
-<experiment>`, as the study's commands write them (docs/results.md):
+STUDY_DIR holds one workdir (or its report.json) per rule and experiment,
+`STUDY_DIR/<rule>/<experiment>` (or `<experiment>.json`), as the study's
+commands write them (docs/results.md; the committed study is
+`baselines/input_rules/`):
 
     python -m launch.run --config=configs/reacher3.py \
         --config.methods=apgt_a0.25,apgt_a0.5 \
@@ -111,10 +113,13 @@ def gather(study_dir):
   out = {}
   for rule in rules:
     results = []
-    for experiment in sorted(os.listdir(os.path.join(study_dir, rule))):
-      path = os.path.join(study_dir, rule, experiment)
+    for name in sorted(os.listdir(os.path.join(study_dir, rule))):
+      path = os.path.join(study_dir, rule, name)
+      if not os.path.isdir(path) and not name.endswith('.json'):
+        continue
+      experiment = name[:-len('.json')] if name.endswith('.json') else name
       _, own, _, _ = results_lib.load_input(path)
-      protocol = results_lib.workdir_protocol(path)
+      protocol = results_lib.workdir_protocol(path) or own[0]['protocol']
       results += [r for r in own if r['method'] != 'ppo']
       results += _ppo_reference(experiment, protocol, own)
     out[rule] = results

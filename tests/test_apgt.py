@@ -136,12 +136,19 @@ def test_sources_see_states_in_their_own_layout():
   obs = np.random.default_rng(0).normal(size=(5, 11))
   z = (obs[:, source.state_index] - source.obs_norm.mean[0]) / np.sqrt(
       source.obs_norm.var[0] + 1e-8)
-  z[:, source.constant_dims] = 0.0  # 'mean': the dims it never saw vary.
+  # The default, 'clip': every dim through the source's normaliser.
   with torch.no_grad():
     expected = source.critic(torch.as_tensor(
         np.clip(z, -10, 10)[None], dtype=torch.float32))[0, :, 0]
   np.testing.assert_allclose(source.value(obs), expected.double().numpy(),
                              rtol=1e-6)
+  z[:, source.constant_dims] = 0.0  # 'mean': the dims it never saw vary.
+  with torch.no_grad():
+    expected = source.critic(torch.as_tensor(
+        np.clip(z, -10, 10)[None], dtype=torch.float32))[0, :, 0]
+  np.testing.assert_allclose(
+      source.with_constant_inputs('mean').value(obs),
+      expected.double().numpy(), rtol=1e-6)
 
 
 def test_source_dim_the_target_lacks_is_a_clear_error(tmp_path):
@@ -175,11 +182,11 @@ def test_source_constant_dims_are_the_fixed_goal():
 
 def test_source_constant_inputs_clip_vs_mean():
   env, spec, source = _reacher3_gprime_source()
-  assert source.constant_inputs == 'mean'  # As loaded.
+  assert source.constant_inputs == 'clip'  # As loaded: the default.
   obs = spec.flatten(env.reset().observation)[None]
-  clip = source.with_constant_inputs('clip')
+  clip = source
   z_clip, _ = clip._inputs(obs)  # pylint: disable=protected-access
-  mean = source
+  mean = source.with_constant_inputs('mean')
   z_mean, _ = mean._inputs(obs)  # pylint: disable=protected-access
   goal = [source.state_names.index('goal/x'),
           source.state_names.index('goal/y')]
@@ -188,8 +195,8 @@ def test_source_constant_inputs_clip_vs_mean():
   np.testing.assert_array_equal(z_mean[0, 0, goal].numpy(), [0, 0])
   varying = ~source.constant_dims
   np.testing.assert_array_equal(z_clip[0, 0, varying], z_mean[0, 0, varying])
-  assert source.constant_inputs == 'mean'  # The copy left it alone.
-  assert clip.critic is source.critic
+  assert source.constant_inputs == 'clip'  # The copy left it alone.
+  assert mean.critic is source.critic
   with pytest.raises(ValueError, match="Unknown source constant-inputs mode "
                      "'zero'; valid: clip, mean, centre"):
     source.with_constant_inputs('zero')
@@ -197,10 +204,10 @@ def test_source_constant_inputs_clip_vs_mean():
 
 def test_apgt_source_constants_option():
   _, apgt = _setup('apgt', [0], sources=SOURCES[:1], alpha=0.5)
-  assert apgt.sources[0].constant_inputs == 'mean'  # The default.
+  assert apgt.sources[0].constant_inputs == 'clip'  # The default.
   _, apgt = _setup('apgt', [0], sources=SOURCES[:1], alpha=0.5,
-                   options={'source_constants': 'clip'})
-  assert apgt.sources[0].constant_inputs == 'clip'
+                   options={'source_constants': 'mean'})
+  assert apgt.sources[0].constant_inputs == 'mean'
   with pytest.raises(ValueError, match='source_constants must be one of '
                      "clip, mean, centre, got 'zero'"):
     _setup('apgt', [0], sources=SOURCES[:1],

@@ -39,27 +39,56 @@ def test_ladder_sources_are_recorded():
       assert tasks[task]['eval_success'] >= 0.8
 
 
+# The reference scores of the default protocol hold the paper's six methods
+# and the four baselines; GAE's the paper's six.
+ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
+               'ptf', 'finetune', 'kickstart', 'source_policy', 'distill')
+
+
+def _default_set_sha256():
+  from agents.sources import file_sha256  # pylint: disable=import-outside-toplevel
+  directory = baselines.default_sources_dir('paper')
+  return {t: file_sha256(baselines.source_path(t, directory))
+          for t in (*baselines.SOURCE_TASKS, 'insert3/g', 'insert3/g_prime',
+                    'insert4/g', 'insert4/g_prime')}
+
+
+def _check_sources(results):
+  """Every transfer entry names the hashes of the default set's models it
+  read; PPO reads none."""
+  shipped = _default_set_sha256()
+  for r in results:
+    if r['method'] == 'ppo':
+      assert r['source_sha256'] == {}
+    else:
+      assert r['source_sha256'] and all(
+          shipped[k] == v for k, v in r['source_sha256'].items()), r['method']
+
+
 def test_ladder_reference_scores_hold_the_hard_property():
   with open(os.path.join(baselines.SCORES_DIR, 'ladder.json')) as f:
     report = json.load(f)
   rows = {(r['target'], r['method']): r for r in report['results']}
   targets = ladder.get_config().targets.split(',')
   for target in targets:
-    for method in ladder.get_config().methods.split(','):
+    for method in ALL_METHODS:
       row = rows[(target, method)]
       assert row['num_seeds'] == 20 and row['episodes'] == 600
       assert row['protocol'] == 'paper' and row['commits']
     # Hard: PPO alone ends at most half-way at the ladder's budget.
     assert rows[(target, 'ppo')]['final_success']['iqm'] <= 0.5
-  assert report['sweeps'][0]['jobs'] == 24
+  assert len(rows) == 4 * len(ALL_METHODS)
+  _check_sources(report['results'])
 
 
 def test_reference_scores_of_both_protocols_are_complete():
-  for sub, protocol in (('', 'gae'), ('paper_protocol', 'paper')):
+  for sub, protocol, methods in (('', 'gae', ALL_METHODS[:6]),
+                                 ('paper_protocol', 'paper', ALL_METHODS)):
     for name in ('reacher3', 'reacher4', 'insert3', 'insert4'):
       with open(os.path.join(baselines.SCORES_DIR, sub,
                              name + '.json')) as f:
         results = json.load(f)['results']
-      assert len(results) == 12  # Two targets, six methods.
+      assert sorted(r['method'] for r in results) == sorted(methods * 2)
       assert {r['protocol'] for r in results} == {protocol}
       assert {r['num_seeds'] for r in results} == {20}
+      _check_sources(results)

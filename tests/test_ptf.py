@@ -111,10 +111,10 @@ def test_bad_options():
 
 def test_source_constants_option():
   _, ptf = _setup('ptf', [0], sources=SOURCES)
-  assert {s.constant_inputs for s in ptf.sources} == {'mean'}
+  assert {s.constant_inputs for s in ptf.sources} == {'clip'}  # Default.
   _, ptf = _setup('ptf', [0], sources=SOURCES,
-                  options={'source_constants': 'clip'})
-  assert {s.constant_inputs for s in ptf.sources} == {'clip'}
+                  options={'source_constants': 'mean'})
+  assert {s.constant_inputs for s in ptf.sources} == {'mean'}
 
 
 def test_masked_cross_entropy_keeps_the_driven_dims():

@@ -48,9 +48,10 @@ class APGTOptions:
     archive_size: K, the latest target states kept per run (Alg. 2).
     advantage: 'gae' or 'one_step' (see the module docstring).
     source_constants: how a source sees the target's values of the dims it
-      never saw vary (`agents.sources.CONSTANT_INPUTS`): 'mean' (at the
-      value it was trained on; the default) or 'clip' (its own normaliser,
-      as trained, which puts another goal on the +-10 clip).
+      never saw vary (`agents.sources.CONSTANT_INPUTS`): 'clip' (its own
+      normaliser, as trained, which puts another goal on the +-10 clip;
+      the default, `agents.sources.DEFAULT_CONSTANT_INPUTS`), 'mean' (at
+      the value it was trained on) or 'centre' (minus its mean, unscaled).
   """
 
   alpha: float = 0.5
