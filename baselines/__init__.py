@@ -3,20 +3,25 @@
 - `sources/`: PPO source models, trained under the GAE protocol by
   `python -m launch.run --config=configs/sources.py:gae`: the paper's
   reacher2 G1-G4 and the transfer ladder's insert3 and insert4 on g and g',
-  with their measured success in `sources/sources.json`; `sources/paper/`:
-  the same, trained under the paper protocol (`configs/sources.py`, the
-  default).
+  with their measured success and critic quality in `sources/sources.json`;
+  the set every protocol transfers from by default (`default_sources_dir`,
+  by the criterion of configs/base.py). `sources/paper/`: the same, trained
+  under the paper protocol (`configs/sources.py`), selectable with
+  `--config.sources_dir`.
 - `paper_tables.json`: the paper's Tables III and IV.
-- `calibration/`: the paper protocol's PPO calibration search.
+- `calibration/`: the PPO calibration searches of the paper and authors
+  protocols; `input_rules/`: the study that decided the source-input rule
+  (`python -m launch.input_rules baselines/input_rules`); `ladder/`: the
+  search behind the transfer ladder's targets and budget.
+- `scores/`: reference `report.json`s under the current defaults: the
+  paper protocol's in `scores/paper_protocol/` and `scores/ladder.json`,
+  GAE's in `scores/<experiment>.json` and `scores/ladder_gae.json`, to put
+  a new agent's report beside (`python -m launch.report WORKDIR
+  ref:insert4`); `claims/` and `leaderboard/`: what they say.
 - `diagnostics/`: reports of the diagnostics of the paper's claims (oracle,
-  null and wall-aware sources, the source-input fix, PTF's settings), and
-  in `*/clip_reference/` the reference scores made before that fix.
-- `ladder/`: the search behind the transfer ladder's targets and budget.
-- `scores/`: reference `report.json`s of the paper's experiments (GAE
-  protocol; `scores/paper_protocol/` for the paper protocol) and of the
-  ladder (`scores/ladder.json`), to put a new agent's report beside
-  (`python -m launch.report WORKDIR
-  baselines/scores/paper_protocol/insert4.json`).
+  null and wall-aware sources, input rules, PTF's settings), and the
+  superseded reference scores, each folder with what produced them
+  (`*/superseded_*/`, `*/clip_reference/`).
 """
 
 import functools

@@ -25,6 +25,7 @@ import json
 import os
 import time
 
+from agents.sources import DEFAULT_CONSTANT_INPUTS
 from configs import protocols
 from hetero_suite import atomic
 
@@ -44,12 +45,15 @@ _LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
                    'policy_head': 'gaussian'},
            'apgt': {'source_constants': 'clip'},
            'ptf': {'source_constants': 'clip'},
-           # The baseline methods' sections, at their defaults.
-           'finetune': {'source': '', 'source_constants': 'mean'},
+           # The baseline methods' sections, at their defaults: a workdir
+           # made before they existed never ran those methods.
+           'finetune': {'source': '',
+                        'source_constants': DEFAULT_CONSTANT_INPUTS},
            'kickstart': {'beta': 0.1, 'decay_updates': 10},
-           'source_policy': {'source': '', 'source_constants': 'mean'},
+           'source_policy': {'source': '',
+                             'source_constants': DEFAULT_CONSTANT_INPUTS},
            'distill': {'weight': 0.1, 'source': '',
-                       'source_constants': 'mean'}}
+                       'source_constants': DEFAULT_CONSTANT_INPUTS}}
 
 
 def plain(config):
