@@ -180,7 +180,7 @@ def reference_path(name, protocol=None):
   """The file of the shipped reference report `name`.
 
   `name` is a path under `baselines/scores/` without `.json`
-  (`paper_protocol/insert4`, `ladder_gae`), or a short name that the
+  (`paper_protocol/insert4`, `ladder`), or a short name that the
   `protocol`'s reports are tried under first (`insert4`: under the paper
   protocol `paper_protocol/insert4`; `ladder`: under GAE `ladder_gae`).
 
