@@ -15,8 +15,7 @@
   search behind the transfer ladder's targets and budget.
 - `scores/`: reference `report.json`s under the current defaults: the
   paper protocol's in `scores/paper_protocol/` and `scores/ladder.json`,
-  GAE's in `scores/<experiment>.json` (the GAE ladder's, made under the
-  former rule, is under `diagnostics/gae/superseded_mean/`), to put
+  GAE's in `scores/<experiment>.json` and `scores/ladder_gae.json`, to put
   a new agent's report beside (`python -m launch.report WORKDIR
   ref:insert4`); `claims/` and `leaderboard/`: what they say.
 - `diagnostics/`: reports of the diagnostics of the paper's claims (oracle,

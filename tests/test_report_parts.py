@@ -26,6 +26,8 @@ def test_reference_names_resolve_under_the_workdir_protocol():
       scores, 'reacher3.json')
   assert results.reference_path('ladder', 'paper') == os.path.join(
       scores, 'ladder.json')
+  assert results.reference_path('ladder', 'gae') == os.path.join(
+      scores, 'ladder_gae.json')
   # A full name wins whatever the protocol; no protocol: the default.
   assert results.reference_path('paper_protocol/insert4', 'gae').endswith(
       os.path.join('paper_protocol', 'insert4.json'))
