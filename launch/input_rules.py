@@ -39,6 +39,7 @@ import baselines
 from agents.sources import CONSTANT_INPUTS
 from hetero_suite import atomic
 from launch import claims
+from launch import effects
 from launch import results as results_lib
 from launch import stats
 
@@ -126,20 +127,13 @@ def gather(study_dir):
   return out
 
 
-def _per_run(results, method, target, phase):
-  entry = next((r for r in results if (r['target'], r['method'])
-                == (target, method)), None)
-  if entry is None:
-    raise ValueError(f'No {method} runs on {target}.')
-  return np.asarray(results_lib.phase_scores(entry, phase))
-
-
 def gains(results, method, targets):
   """{phase: (difference, lo, hi)} of `method` minus PPO, averaged over
   `targets` (one target: that target's own), paired bootstrap."""
+  # pylint: disable=protected-access
   return {name: stats.stratified_mean_diff(
-      [_per_run(results, method, t, k) for t in targets],
-      [_per_run(results, 'ppo', t, k) for t in targets], paired=True)
+      effects._per_run(results, method, targets, k),
+      effects._per_run(results, 'ppo', targets, k), paired=True)
           for name, k in PHASES.items()}
 
 

@@ -161,6 +161,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   finally:
     if metrics_file is not None:
       metrics_file.close()
+  # The models this job's agent read (none for PPO), by SHA-256.
+  read = source_ids if methods_lib.parse(job.method).uses_sources else []
   record = {
       'target': job.target,
       'method': job.method,
@@ -174,10 +176,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'protocol': config.get('protocol'),
       'budget_unit': config.get('budget_unit', 'episodes'),
       'sources': source_ids,
-      # The models this job's agent read (none for PPO), by SHA-256.
-      'source_sha256': {
-          s: h for s, h in (config.get('source_sha256') or {}).items()
-          if s in source_ids and methods_lib.parse(job.method).uses_sources},
+      'source_sha256': {s: h for s, h in (
+          config.get('source_sha256') or {}).items() if s in read},
       'command': config.get('command'),
       'commit': code_version(),
       'wall_seconds': round(time.time() - start, 1),
