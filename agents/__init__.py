@@ -10,7 +10,8 @@ agent (its config names `apgt_a0.5` etc. set alpha); `ptf`, the PTF
 baseline; and four baseline transfer methods (docs/agents.md): `finetune`
 (start from a source by weight surgery, then PPO), `kickstart` (a decaying
 pull toward a source's mean), `source_policy` (a source's policy, zero-shot,
-no learning) and `distill` (a fixed-weight distillation from a source).
+no learning), `distill` (a fixed-weight distillation from a source) and
+`shaping` (potential-based reward shaping by a source's critic).
 
 Importing `agents` sets torch to one intra-op thread: these small batched
 networks run fastest so (`benchmarks/threads.py`, docs/performance.md). Set the
@@ -62,6 +63,8 @@ from agents.ppo import PPO  # noqa: E402
 from agents.ppo import PPOConfig  # noqa: E402
 from agents.ptf import PTF  # noqa: E402
 from agents.ptf import PTFOptions  # noqa: E402
+from agents.shaping import Shaping  # noqa: E402
+from agents.shaping import ShapingOptions  # noqa: E402
 from agents.source_policy import SourcePolicy  # noqa: E402
 from agents.source_policy import SourcePolicyOptions  # noqa: E402
 
@@ -103,6 +106,11 @@ def _distill_factory(task, seeds, config=None, sources=(), options=None):
   return Distill(task, seeds, config, sources, options)
 
 
+def _shaping_factory(task, seeds, config=None, sources=(), options=None):
+  """Registry entry: `sources` are SourceModels or (id, path) pairs."""
+  return Shaping(task, seeds, config, sources, options)
+
+
 register('ppo', _ppo_factory)
 register('apgt', _apgt_factory)
 register('ptf', _ptf_factory)
@@ -110,9 +118,11 @@ register('finetune', _finetune_factory)
 register('kickstart', _kickstart_factory)
 register('source_policy', _source_policy_factory)
 register('distill', _distill_factory)
+register('shaping', _shaping_factory)
 
 __all__ = ['APGT', 'APGTOptions', 'Agent', 'Distill', 'DistillOptions',
            'Finetune', 'FinetuneOptions', 'Kickstart', 'KickstartOptions',
-           'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'SourcePolicy',
+           'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'Shaping', 'ShapingOptions',
+           'SourcePolicy',
            'SourcePolicyOptions', 'TaskInfo', 'Transition', 'core', 'make',
            'register', 'registered_names', 'resolve']

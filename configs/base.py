@@ -147,6 +147,14 @@ def get_config(protocol=protocols.DEFAULT):
       'source': '',
       'source_constants': DEFAULT_CONSTANT_INPUTS,  # How it sees fixed dims.
   })
+  # shaping (agents/shaping): PPO on r + weight * (gamma phi(s') - phi(s)),
+  # phi the selected source's critic (potential-based, Ng et al. 1999).
+  config.shaping = ml_collections.ConfigDict({
+      'weight': 1.0,  # w; 1 is the textbook F = gamma phi(s') - phi(s).
+      # The source whose critic is phi; '': eq. (10) on the first rollout.
+      'source': '',
+      'source_constants': DEFAULT_CONSTANT_INPUTS,  # How it sees fixed dims.
+  })
   # The section handed as `options` to any other agent (registered, or
   # named by import path) whose factory takes `options`. Declare its keys in
   # your own config file (a locked config takes no new keys from the command

@@ -2,9 +2,9 @@
 
 `ppo` is PPO; `apgt_a<alpha>` is the paper's adaptive policy-gradient
 transfer agent with transfer weight alpha (eq. 13), e.g. `apgt_a0.5`; `ptf`
-is PTF; `finetune`, `kickstart`, `source_policy` and `distill` are the
-baseline transfer methods (docs/agents.md); any registered agent name or
-import path (`pkg.module:Agent`) works too. What an agent is handed follows
+is PTF; `finetune`, `kickstart`, `source_policy`, `distill` and `shaping`
+are the baseline transfer methods (docs/agents.md); any registered agent
+name or import path (`pkg.module:Agent`) works too. What an agent is handed follows
 its factory's signature (the contract in `agents/core.py`): `sources` if it
 takes them, and its config section as `options` (`config.apgt`,
 `config.ptf`, the baseline's own section such as `config.finetune`, or
@@ -21,7 +21,8 @@ import agents
 PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                  'ptf')
 # The baseline transfer methods, each with a config section of its name.
-BASELINE_METHODS = ('finetune', 'kickstart', 'source_policy', 'distill')
+BASELINE_METHODS = ('finetune', 'kickstart', 'source_policy', 'distill',
+                    'shaping')
 _APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
 # A number with a leading zero (`05`, `025`, `01`) is no number anyone
 # writes: it is `0.5` with the dot left out, so it is never read as 5.

@@ -54,7 +54,8 @@ def is_ppo(method):
 # One colour per method in every figure: the shipped methods in a fixed
 # order, any other by a stable hash of its name; PPO is always black.
 _METHOD_ORDER = ('apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1', 'ptf',
-                 'finetune', 'kickstart', 'source_policy', 'distill')
+                 'finetune', 'kickstart', 'source_policy', 'distill',
+                 'shaping')
 _PALETTE = ('#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b',
             '#e377c2', '#7f7f7f', '#bcbd22', '#17becf', '#393b79', '#637939',
             '#8c6d31', '#843c39', '#7b4173', '#3182bd')

@@ -59,6 +59,8 @@ _LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
            'source_policy': {'source': '',
                              'source_constants': DEFAULT_CONSTANT_INPUTS},
            'distill': {'weight': 0.1, 'source': '',
+                       'source_constants': DEFAULT_CONSTANT_INPUTS},
+           'shaping': {'weight': 1.0, 'source': '',
                        'source_constants': DEFAULT_CONSTANT_INPUTS}}
 
 

@@ -1,9 +1,10 @@
-"""The baseline transfer methods: finetune, kickstart, source_policy, distill.
+"""The baseline transfer methods: finetune, kickstart, source_policy, distill,
+shaping.
 
 Their math against hand-worked numbers (the weight surgery, the normaliser
 carried over, the one-time selection's returns, the kickstart and
 distillation losses), the surgery against the source models themselves on
-reacher3 targets, the agent contract, and a launcher smoke run of all four
+reacher3 targets, the agent contract, and a launcher smoke run of all five
 beside PPO.
 """
 
@@ -38,7 +39,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
          'num_minibatches': 2}
 IDS = [f'reacher2/G{k}' for k in range(1, 5)]
-BASELINES = ('finetune', 'kickstart', 'source_policy', 'distill')
+BASELINES = ('finetune', 'kickstart', 'source_policy', 'distill', 'shaping')
 LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
 
