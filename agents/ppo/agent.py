@@ -1,7 +1,8 @@
 """PPO for R independent runs at once: the baseline every method builds on.
 
 One `PPO` object trains `len(seeds)` runs. Their actors and critics are
-stacked (`agents.networks.BatchedMLP`), each run with its own generator (for
+stacked (`agents.networks.BatchedMLP`, or the architecture
+`config.architecture` names: `agents.architectures`), each run with its own generator (for
 the initial weights, the exploration noise and the minibatch order), its own
 observation normaliser, advantage statistics and gradient clip, so a run's
 numbers do not depend on which other runs share the batch
@@ -28,10 +29,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from agents import architectures
 from agents import checkpoint
 from agents import core
 from agents import networks
-from agents.normalizer import RunningNormalizer
 from agents.ppo import learning
 from agents.ppo.config import PPOConfig
 
@@ -106,18 +107,20 @@ class PPO(core.Agent):
     self.num_seeds = num_seeds = len(self.seeds)
     self._generators = [torch.Generator().manual_seed(s) for s in self.seeds]
     obs_dim, act_dim = task.obs_dim, task.act_dim
+    # The networks (`agents.architectures`): Table II's MLP by default.
+    self.architecture = architectures.resolve(cfg.architecture)
     # The tanh-softplus head's network gives the mean and the std's input.
     heads = 2 if cfg.policy_head == 'tanh_softplus' else 1
-    self.actor = networks.BatchedMLP(self._generators, obs_dim,
-                                     heads * act_dim, cfg.hidden,
-                                     cfg.num_layers, out_gain=0.01)
+    self.actor = self.architecture.network(
+        self._generators, task, 'actor', heads * act_dim, 0.01, cfg)
     # The Gaussian head's state-independent log std (kept, unused, with the
-    # tanh-softplus head, so that every checkpoint has the same keys).
+    # tanh-softplus head, so that every checkpoint has the same keys): one
+    # per action dim, or one for all links of a modular architecture.
+    std_dims = 1 if self.architecture.shared_log_std else act_dim
     self.log_std = nn.Parameter(
-        torch.full((num_seeds, 1, act_dim), float(cfg.init_log_std)))
-    self.critic = networks.BatchedMLP(self._generators, obs_dim, 1,
-                                      cfg.hidden, cfg.num_layers,
-                                      out_gain=1.0)
+        torch.full((num_seeds, 1, std_dims), float(cfg.init_log_std)))
+    self.critic = self.architecture.network(
+        self._generators, task, 'critic', 1, 1.0, cfg)
     # foreach: one kernel per step for all parameters instead of ~10 small
     # ops per tensor, with the same numbers as the per-tensor loop
     # (tests/test_ppo.py); `fused=True` would round differently.
@@ -129,7 +132,7 @@ class PPO(core.Agent):
       self.optimizer = torch.optim.Adam(self.parameters(),
                                         lr=cfg.learning_rate,
                                         eps=cfg.adam_eps, foreach=True)
-    self.obs_norm = RunningNormalizer(num_seeds, obs_dim)
+    self.obs_norm = self.architecture.normalizer(num_seeds, task)
     self.frozen = np.zeros(num_seeds, dtype=bool)
     self.num_updates = np.zeros(num_seeds, dtype=np.int64)
     shape = (cfg.rollout_length, num_seeds, cfg.num_envs)
@@ -169,6 +172,8 @@ class PPO(core.Agent):
     head, [R, N, act_dim] for the tanh-softplus head) on network inputs z."""
     out = self.actor(z)
     if self.config.policy_head == 'gaussian':
+      if self.architecture.shared_log_std:
+        return out, self.log_std.expand(-1, -1, self.task.act_dim)
       return out, self.log_std
     a = self.task.act_dim
     # The authors' head: mean tanh(.) (their action_clip is 1), std

@@ -48,6 +48,9 @@ class PPOConfig:
     policy_head: 'gaussian' (a mean from the network and a state-
       independent log std, CleanRL's) or 'tanh_softplus' (the authors':
       mean tanh(.) and std softplus(.) + 1e-9, both from the network).
+    architecture: the actor's and critic's networks (`agents.architectures`):
+      'mlp' (Table II's), 'smp' or 'transformer' (modular, over the arm's
+      links), or an import path 'my_pkg.my_module:MyArchitecture'.
   """
 
   num_envs: int = 8
@@ -70,6 +73,7 @@ class PPOConfig:
   bootstrap_truncation: bool = True
   loop: str = 'rollout'
   policy_head: str = 'gaussian'
+  architecture: str = 'mlp'
 
   def __post_init__(self):
     for name in ('num_envs', 'rollout_length', 'update_epochs',
@@ -92,6 +96,8 @@ class PPOConfig:
       if getattr(self, name) not in valid:
         raise ValueError(f'PPOConfig.{name} must be one of '
                          f'{", ".join(valid)}, got {getattr(self, name)!r}.')
+    from agents import architectures  # pylint: disable=import-outside-toplevel
+    architectures.check_name(self.architecture)
     if self.max_grad_norm < 0:
       raise ValueError(f'PPOConfig.max_grad_norm must be >= 0 (0: no clip), '
                        f'got {self.max_grad_norm}.')
