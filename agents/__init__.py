@@ -11,7 +11,11 @@ baseline; and four baseline transfer methods (docs/agents.md): `finetune`
 (start from a source by weight surgery, then PPO), `kickstart` (a decaying
 pull toward a source's mean), `source_policy` (a source's policy, zero-shot,
 no learning), `distill` (a fixed-weight distillation from a source) and
-`shaping` (potential-based reward shaping by a source's critic).
+`shaping` (potential-based reward shaping by a source's critic); and the
+modular family (`agents.modular`): `modular_finetune` and
+`modular_zeroshot`, a network over the arm's links pretrained on the
+sources (method names `modular_finetune_smp` etc. pick the architecture),
+while `ppo_smp` and `ppo_transformer` are PPO with that architecture.
 
 Importing `agents` sets torch to one intra-op thread: these small batched
 networks run fastest so (`benchmarks/threads.py`, docs/performance.md). Set the
@@ -59,6 +63,9 @@ from agents.finetune import Finetune  # noqa: E402
 from agents.finetune import FinetuneOptions  # noqa: E402
 from agents.kickstart import Kickstart  # noqa: E402
 from agents.kickstart import KickstartOptions  # noqa: E402
+from agents.modular.agent import ModularFinetune  # noqa: E402
+from agents.modular.agent import ModularOptions  # noqa: E402
+from agents.modular.agent import ModularZeroShot  # noqa: E402
 from agents.ppo import PPO  # noqa: E402
 from agents.ppo import PPOConfig  # noqa: E402
 from agents.ptf import PTF  # noqa: E402
@@ -69,8 +76,11 @@ from agents.source_policy import SourcePolicy  # noqa: E402
 from agents.source_policy import SourcePolicyOptions  # noqa: E402
 
 
-def _ppo_factory(task, seeds, config=None):
-  """Registry entry: `config` is a PPOConfig or a mapping of its fields."""
+def _ppo_factory(task, seeds, config=None, architecture=None):
+  """Registry entry: `config` is a PPOConfig or a mapping of its fields;
+  `architecture` (`ppo_smp`'s) replaces its `architecture`."""
+  if architecture is not None:
+    config = PPOConfig.from_any(config, architecture=architecture)
   return PPO(task, seeds, config)
 
 
@@ -111,6 +121,18 @@ def _shaping_factory(task, seeds, config=None, sources=(), options=None):
   return Shaping(task, seeds, config, sources, options)
 
 
+def _modular_finetune_factory(task, seeds, config=None, sources=(),
+                              options=None, architecture='smp'):
+  """Registry entry: PPO from the pretrained modular network."""
+  return ModularFinetune(task, seeds, config, sources, options, architecture)
+
+
+def _modular_zeroshot_factory(task, seeds, config=None, sources=(),
+                              options=None, architecture='smp'):
+  """Registry entry: the pretrained modular network, zero-shot."""
+  return ModularZeroShot(task, seeds, config, sources, options, architecture)
+
+
 register('ppo', _ppo_factory)
 register('apgt', _apgt_factory)
 register('ptf', _ptf_factory)
@@ -119,9 +141,12 @@ register('kickstart', _kickstart_factory)
 register('source_policy', _source_policy_factory)
 register('distill', _distill_factory)
 register('shaping', _shaping_factory)
+register('modular_finetune', _modular_finetune_factory)
+register('modular_zeroshot', _modular_zeroshot_factory)
 
 __all__ = ['APGT', 'APGTOptions', 'Agent', 'Distill', 'DistillOptions',
            'Finetune', 'FinetuneOptions', 'Kickstart', 'KickstartOptions',
+           'ModularFinetune', 'ModularOptions', 'ModularZeroShot',
            'PPO', 'PPOConfig', 'PTF', 'PTFOptions', 'Shaping', 'ShapingOptions',
            'SourcePolicy',
            'SourcePolicyOptions', 'TaskInfo', 'Transition', 'core', 'make',

@@ -155,6 +155,14 @@ def get_config(protocol=protocols.DEFAULT):
       'source': '',
       'source_constants': DEFAULT_CONSTANT_INPUTS,  # How it sees fixed dims.
   })
+  # The pretrained modular methods (agents/modular: modular_zeroshot_smp,
+  # modular_finetune_transformer, ...). ppo_smp and ppo_transformer are
+  # PPO with that architecture; any method takes --config.ppo.architecture.
+  config.modular = ml_collections.ConfigDict({
+      # A pretrained model file (python -m launch.pretrain); '': the shipped
+      # one trained on this experiment's sources (baselines/modular/).
+      'pretrained': '',
+  })
   # The section handed as `options` to any other agent (registered, or
   # named by import path) whose factory takes `options`. Declare its keys in
   # your own config file (a locked config takes no new keys from the command

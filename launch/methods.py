@@ -3,8 +3,10 @@
 `ppo` is PPO; `apgt_a<alpha>` is the paper's adaptive policy-gradient
 transfer agent with transfer weight alpha (eq. 13), e.g. `apgt_a0.5`; `ptf`
 is PTF; `finetune`, `kickstart`, `source_policy`, `distill` and `shaping`
-are the baseline transfer methods (docs/agents.md); any registered agent
-name or import path (`pkg.module:Agent`) works too. What an agent is handed follows
+are the baseline transfer methods (docs/agents.md); `ppo_smp`,
+`modular_zeroshot_smp` and `modular_finetune_smp` (and `_transformer`) the
+modular family's; any registered agent name or import path
+(`pkg.module:Agent`) works too. What an agent is handed follows
 its factory's signature (the contract in `agents/core.py`): `sources` if it
 takes them, and its config section as `options` (`config.apgt`,
 `config.ptf`, the baseline's own section such as `config.finetune`, or
@@ -23,12 +25,20 @@ PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
 # The baseline transfer methods, each with a config section of its name.
 BASELINE_METHODS = ('finetune', 'kickstart', 'source_policy', 'distill',
                     'shaping')
+# The modular family (agents/modular): PPO with a modular architecture from
+# scratch, and a pretrained modular network zero-shot and fine-tuned, each
+# under the name of its architecture.
+MODULAR_METHODS = tuple(
+    f'{kind}_{arch}' for kind in ('ppo', 'modular_zeroshot', 'modular_finetune')
+    for arch in ('smp', 'transformer'))
+_MODULAR = re.compile(r'^(ppo|modular_zeroshot|modular_finetune)_'
+                      r'(smp|transformer)$')
 _APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
 # A number with a leading zero (`05`, `025`, `01`) is no number anyone
 # writes: it is `0.5` with the dot left out, so it is never read as 5.
 _LEADING_ZERO = re.compile(r'^0\d')
 _VALID = ('ppo, apgt_a<alpha> (alpha in [0, 1], e.g. apgt_a0.5), ptf, '
-          + ', '.join(BASELINE_METHODS))
+          + ', '.join(BASELINE_METHODS + MODULAR_METHODS))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,7 +50,8 @@ class Method:
     agent: the registered agent name or import path, e.g. `apgt`.
     kwargs: extra keyword arguments of the agent factory, e.g. alpha.
     options_key: the config section handed to the agent as `options`
-      (`apgt`, `ptf`, a baseline's own such as `finetune`, or `agent`), or
+      (`apgt`, `ptf`, a baseline's own such as `finetune`, `modular` for
+      the pretrained modular methods, or `agent`), or
       None (PPO has no section of its own).
   """
 
@@ -71,8 +82,10 @@ def _dotted(digits):
 def _suggestions(name):
   """Close valid names for a typo: the paper's methods, the baselines and
   the registered agents, compared case-blind (`PPO` is ppo)."""
-  names = tuple(dict.fromkeys(PAPER_METHODS + BASELINE_METHODS
-                              + agents.registered_names()))
+  names = tuple(n for n in dict.fromkeys(
+      PAPER_METHODS + BASELINE_METHODS + MODULAR_METHODS
+      + agents.registered_names())
+                if n not in ('modular_finetune', 'modular_zeroshot'))
   lower = name.lower()
   if lower in names:
     return [lower]
@@ -101,6 +114,12 @@ def parse(name: str) -> Method:
     if not 0.0 <= alpha <= 1.0:
       raise ValueError(f'Method {name!r}: alpha must be in [0, 1].')
     return Method(name, 'apgt', {'alpha': alpha}, 'apgt')
+  match = _MODULAR.match(name)
+  if match:
+    kind, arch = match.groups()
+    if kind == 'ppo':  # PPO with the architecture, from scratch.
+      return Method(name, 'ppo', {'architecture': arch}, None)
+    return Method(name, kind, {'architecture': arch}, 'modular')
   if name in ('ptf', 'apgt') + BASELINE_METHODS:
     # `apgt` alone: the agent's default alpha.
     return Method(name, name, {}, name)
@@ -113,7 +132,8 @@ def parse(name: str) -> Method:
     raise ValueError(f'Unknown method {name!r}; did you mean '
                      f'{" or ".join(close)}?')
   others = [n for n in agents.registered_names()
-            if n not in PAPER_METHODS + BASELINE_METHODS + ('apgt',)]
+            if n not in PAPER_METHODS + BASELINE_METHODS
+            + ('apgt', 'modular_finetune', 'modular_zeroshot')]
   registered = f', registered agents {", ".join(others)}' if others else ''
   raise ValueError(
       f'Unknown method {name!r}; valid: {_VALID}{registered}, or an import '

@@ -45,7 +45,7 @@ EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
 # without them was made under: such a workdir resumes as before.
 _LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
            'ppo': {'bootstrap_truncation': True, 'loop': 'rollout',
-                   'policy_head': 'gaussian'},
+                   'policy_head': 'gaussian', 'architecture': 'mlp'},
            'apgt': {'source_constants': 'clip'},
            'ptf': {'source_constants': 'clip'},
            # The baseline methods' sections, at their defaults: a workdir
@@ -61,7 +61,8 @@ _LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
            'distill': {'weight': 0.1, 'source': '',
                        'source_constants': DEFAULT_CONSTANT_INPUTS},
            'shaping': {'weight': 1.0, 'source': '',
-                       'source_constants': DEFAULT_CONSTANT_INPUTS}}
+                       'source_constants': DEFAULT_CONSTANT_INPUTS},
+           'modular': {'pretrained': ''}}
 
 
 def plain(config):

@@ -1,0 +1,203 @@
+"""Modular policies: the links read from the state names, one network for
+every arm, per-feature normalisation, batching, and the seam's default."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+import agents
+import hetero_suite
+from agents import architectures
+from agents import loop
+from agents import networks
+from agents.modular import links
+from agents.normalizer import FeatureNormalizer
+from agents.ppo import PPOConfig
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
+         'num_minibatches': 2}
+MODULAR = ('smp', 'transformer')
+
+
+def _info(task):
+  domain, goal = task.split('/')
+  venv = hetero_suite.VectorEnv.for_seeds(domain, goal, [0], 1)
+  return agents.TaskInfo(task, venv.state_spec.names, venv.action_spec.names)
+
+
+ARMS = {n: _info(t) for n, t in ((2, 'reacher2/G1'), (3, 'reacher3/g'),
+                                 (5, 'insert5/g'), (6, 'insert6/g_prime'))}
+
+
+def test_links_are_read_from_the_names():
+  layout = links.LinkLayout(ARMS[3])
+  assert layout.num_links == 3
+  assert layout.link_features == ('joint_cos', 'joint_sin')
+  names = ARMS[3].state_names
+  assert [names[k] for k in layout.link_index[2]] == ['joint_cos/2',
+                                                     'joint_sin/2']
+  assert layout.global_names == ('goal/x', 'goal/y', 'to_goal/x',
+                                 'to_goal/y', 'to_goal/z')
+  np.testing.assert_array_equal(layout.action_link, [0, 1, 2])
+  # The features are the same for any link count: one normaliser shape.
+  assert links.LinkLayout(ARMS[6]).feature_names == layout.feature_names
+  z = torch.arange(11, dtype=torch.float32).reshape(1, 1, 11)
+  tokens = layout.tokens(z)
+  assert tokens.shape == (1, 1, 3, 7)
+  # Link 1: joint_cos/1 (dim 1), joint_sin/1 (dim 4), then dims 6-10.
+  assert tokens[0, 0, 1].tolist() == [1, 4, 6, 7, 8, 9, 10]
+
+
+@pytest.mark.parametrize('names,match', [
+    (('x/0', 'goal/x'), 'no links'),
+    (('joint_cos/0', 'joint_cos/1', 'joint_sin/0', 'goal/x'),
+     r"\['joint_sin/1'\] are missing"),
+    (('joint_cos/0', 'joint_sin/0', 'wall/x'), 'neither a link'),
+])
+def test_a_spec_without_links_is_refused_in_one_line(names, match):
+  task = agents.TaskInfo('odd/task', names, ('motor/0',))
+  for arch in MODULAR:
+    with pytest.raises(ValueError, match=match) as err:
+      agents.make('ppo', task, [0], dict(SMALL, architecture=arch))
+    assert '\n' not in str(err.value)
+
+
+def test_bad_architecture_names():
+  with pytest.raises(ValueError, match='did you mean smp'):
+    PPOConfig(architecture='smpp')
+  with pytest.raises(ValueError, match="valid: mlp, smp, transformer"):
+    PPOConfig(architecture='resnet')
+  with pytest.raises(ValueError, match='Cannot import architecture module'):
+    agents.make('ppo', ARMS[2], [0], dict(SMALL, architecture='no_such:X'))
+
+
+@pytest.mark.parametrize('arch', MODULAR)
+def test_one_network_acts_on_every_arm(arch):
+  cfg = PPOConfig(**SMALL, architecture=arch)
+  net = architectures.resolve(arch).network(
+      [torch.Generator().manual_seed(s) for s in (0, 1)], ARMS[2], 'actor',
+      ARMS[2].act_dim, 0.01, cfg)
+  critic = architectures.resolve(arch).network(
+      [torch.Generator().manual_seed(s) for s in (0, 1)], ARMS[2], 'critic',
+      1, 1.0, cfg)
+  rng = np.random.default_rng(0)
+  first = None
+  for n in (2, 3, 5, 6, 2):
+    layout = links.LinkLayout(ARMS[n])
+    z = torch.as_tensor(rng.normal(size=(2, 4, ARMS[n].obs_dim)),
+                        dtype=torch.float32)
+    assert net(z, layout=layout).shape == (2, 4, n)
+    assert critic(z, layout=layout).shape == (2, 4, 1)
+    if n == 2:
+      if first is None:
+        first = (z, net(z, layout=layout))
+      else:  # Serving 3-, 5- and 6-link arms changed nothing for 2 links.
+        torch.testing.assert_close(net(first[0], layout=layout), first[1],
+                                   rtol=0, atol=0)
+  # A network built for a 6-link arm is the same network on 2 links.
+  six = architectures.resolve(arch).network(
+      [torch.Generator().manual_seed(s) for s in (0, 1)], ARMS[6], 'actor',
+      ARMS[6].act_dim, 0.01, cfg)
+  torch.testing.assert_close(six(first[0], layout=links.LinkLayout(ARMS[2])),
+                             first[1], rtol=0, atol=0)
+  # And the runs' weights differ, each from its own generator.
+  assert not torch.allclose(first[1][0], first[1][1])
+
+
+@pytest.mark.parametrize('arch', MODULAR)
+def test_the_links_matter_in_order(arch):
+  # Swapping two links' angles changes the actions (the network sees the
+  # chain, not a bag of joints).
+  cfg = PPOConfig(**SMALL, architecture=arch)
+  net = architectures.resolve(arch).network(
+      [torch.Generator().manual_seed(3)], ARMS[3], 'actor', 3, 1.0, cfg)
+  z = torch.as_tensor(np.random.default_rng(1).normal(size=(1, 1, 11)),
+                      dtype=torch.float32)
+  swapped = z.clone()
+  swapped[..., [0, 3]] = z[..., [1, 4]]
+  swapped[..., [1, 4]] = z[..., [0, 3]]
+  out, out_swapped = net(z), net(swapped)
+  assert not torch.allclose(out[..., [1, 0, 2]], out_swapped, atol=1e-4)
+
+
+def test_feature_normalizer_by_hand():
+  # Dims 0 and 1 are one feature (two links' cos), dim 2 its own.
+  norm = FeatureNormalizer(1, [0, 0, 1])
+  norm.count[:] = 0.0  # No prior: the batch's own statistics.
+  x = np.array([[[1.0, 3.0, 10.0], [5.0, 7.0, 20.0]]])
+  norm.update(x)
+  # Feature 0's samples 1, 3, 5, 7: mean 4, variance 5; feature 1's 15, 25.
+  np.testing.assert_allclose(norm.mean, [[4.0, 15.0]])
+  np.testing.assert_allclose(norm.var, [[5.0, 25.0]])
+  np.testing.assert_allclose(norm.count, [[4.0, 2.0]])
+  np.testing.assert_allclose(
+      norm.normalize(np.array([[[4.0, 9.0, 20.0]]])),
+      [[[0.0, 5 / np.sqrt(5 + 1e-8), 1.0]]], rtol=1e-7)
+  # A second batch folds in as one batch of all four would.
+  both = FeatureNormalizer(1, [0, 0, 1])
+  both.count[:] = 0.0
+  y = np.array([[[2.0, 2.0, 0.0]]])
+  both.update(np.concatenate([x, y], 1))
+  norm.update(y)
+  np.testing.assert_allclose(norm.mean, both.mean)
+  np.testing.assert_allclose(norm.var, both.var)
+  # A masked run keeps its statistics.
+  two = FeatureNormalizer(2, [0, 0, 1])
+  two.update(np.ones((2, 3, 3)), mask=np.array([True, False]))
+  np.testing.assert_array_equal(two.mean[1], [0.0, 0.0])
+
+
+@pytest.mark.parametrize('arch', MODULAR)
+def test_batched_runs_equal_runs_trained_alone(arch):
+  cfg = dict(SMALL, architecture=arch)
+
+  def setup(seeds):
+    venv = hetero_suite.VectorEnv.for_seeds('reacher3', 'g', seeds, 2)
+    return venv, agents.make('ppo', ARMS[3], seeds, cfg)
+
+  venv, together = setup([0, 5])
+  log_together = loop.train(together, venv, 2, episodes=4)
+  venv, alone = setup([5])
+  log_alone = loop.train(alone, venv, 1, episodes=4)
+  assert alone.num_updates[0] >= 2
+  np.testing.assert_allclose(log_together.returns[1], log_alone.returns[0],
+                             rtol=1e-5)
+  for a, b in zip(together.parameters(), alone.parameters(), strict=True):
+    torch.testing.assert_close(a[1], b[0], rtol=1e-4, atol=1e-5)
+  np.testing.assert_allclose(together.obs_norm.mean[1],
+                             alone.obs_norm.mean[0], rtol=1e-5, atol=1e-7)
+  assert together.obs_norm.mean.shape == (2, 7)  # Per feature.
+  assert together.log_std.shape == (2, 1, 1)  # One std for every link.
+
+
+def test_mlp_is_todays_ppo():
+  # The default builds Table II's MLPs from the run generators in the same
+  # order as before the seam (actor, critic): the same initial weights.
+  agent = agents.make('ppo', ARMS[3], [4, 7], SMALL)
+  assert agent.config.architecture == 'mlp'
+  gens = [torch.Generator().manual_seed(s) for s in (4, 7)]
+  actor = networks.BatchedMLP(gens, 11, 3, 64, 3, out_gain=0.01)
+  critic = networks.BatchedMLP(gens, 11, 1, 64, 3, out_gain=1.0)
+  for mine, theirs in ((agent.actor, actor), (agent.critic, critic)):
+    for a, b in zip(mine.parameters(), theirs.parameters(), strict=True):
+      torch.testing.assert_close(a, b, rtol=0, atol=0)
+  assert agent.log_std.shape == (2, 1, 3)
+  assert agent.obs_norm.mean.shape == (2, 11)
+
+
+def test_a_bad_architecture_on_the_command_line_writes_nothing(tmp_path):
+  workdir = tmp_path / 'w'
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
+       '--config.methods=ppo', '--config.ppo.architecture=smpp',
+       f'--workdir={workdir}'], capture_output=True, text=True, cwd=ROOT,
+      check=False, env=dict(os.environ, MUJOCO_GL='egl'))
+  assert proc.returncode != 0
+  lines = proc.stderr.strip().splitlines()
+  assert len(lines) == 1 and 'did you mean smp' in lines[0], proc.stderr
+  assert not workdir.exists()
