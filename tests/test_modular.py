@@ -1,6 +1,7 @@
 """Modular policies: the links read from the state names, one network for
 every arm, per-feature normalisation, batching, and the seam's default."""
 
+import json
 import os
 import subprocess
 import sys
@@ -10,13 +11,17 @@ import pytest
 import torch
 
 import agents
+import baselines
 import hetero_suite
 from agents import architectures
 from agents import loop
 from agents import networks
 from agents.modular import links
+from agents.modular import pretrain
 from agents.normalizer import FeatureNormalizer
 from agents.ppo import PPOConfig
+from agents.sources import SourceModel
+from agents.sources import file_sha256
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
@@ -201,3 +206,139 @@ def test_a_bad_architecture_on_the_command_line_writes_nothing(tmp_path):
   lines = proc.stderr.strip().splitlines()
   assert len(lines) == 1 and 'did you mean smp' in lines[0], proc.stderr
   assert not workdir.exists()
+
+
+# -- pretraining by distillation, and the methods that use it ---------------
+
+
+def _tiny_data(tasks=('reacher2/G1', 'reacher3/g'), k=64, seed=0):
+  rng = np.random.default_rng(seed)
+  out = []
+  for t in tasks:
+    info = _info(t)
+    obs = rng.normal(size=(k, info.obs_dim))
+    out.append((info, obs, np.tanh(obs[:, :info.act_dim]),
+                obs[:, -1] * 3.0))
+  return out
+
+
+@pytest.mark.parametrize('arch', MODULAR)
+def test_distillation_lowers_its_loss_on_a_fixed_data_set(arch):
+  state, history = pretrain.distill(arch, _tiny_data(), dict(SMALL),
+                                    steps=60, batch=32, seed=1)
+  assert history.shape == (60, 2)
+  first, last = history[:5].mean(0), history[-5:].mean(0)
+  assert (last < 0.5 * first).all(), (first, last)
+  assert state['obs_norm']['mean'].shape == (1, 7)
+
+
+def test_the_pooled_normaliser_is_per_feature_over_all_tasks():
+  data = _tiny_data(k=5)
+  norm = pretrain.pooled_normalizer([d[0] for d in data], [d[1] for d in data])
+  # joint_cos: reacher2's dims 0-1 and reacher3's 0-2, 5 states each (up
+  # to the prior's count of 1e-4).
+  samples = np.concatenate([data[0][1][:, :2].ravel(),
+                            data[1][1][:, :3].ravel()])
+  np.testing.assert_allclose(norm.mean[0, 0], samples.mean(), rtol=1e-4)
+  np.testing.assert_allclose(norm.var[0, 0], samples.var(), rtol=1e-3)
+  # goal/x: one dim per task.
+  goal = np.concatenate([data[0][1][:, 4], data[1][1][:, 6]])
+  np.testing.assert_allclose(norm.mean[0, 2], goal.mean(), rtol=1e-4)
+
+
+@pytest.fixture(scope='module')
+def tiny_model(tmp_path_factory):
+  """A pretrained SMP on two shipped sources' own (short) rollouts."""
+  out = tmp_path_factory.mktemp('pretrained')
+  ids = ('reacher2/G1', 'reacher2/G2')
+  data, trained_on = [], []
+  for k, sid in enumerate(ids):
+    info = _info(sid)
+    path = baselines.source_path(sid)
+    source = SourceModel(sid, path, info.state_names, info.action_names)
+    obs, mean, value = pretrain.source_rollouts(source, sid, 20, k, envs=2)
+    assert obs.shape == (40, 9) and mean.shape == (40, 2)
+    assert (np.abs(mean) <= 1).all()
+    np.testing.assert_allclose(value, source.value(obs), rtol=1e-5)
+    data.append((info, obs, mean, value))
+    trained_on.append({'task': sid, 'source_sha256': file_sha256(path)})
+  config = PPOConfig(**SMALL, architecture='smp')
+  state, _ = pretrain.distill('smp', data, config, steps=20, batch=16)
+  path = str(out / 'two_smp.pt')
+  pretrain.save_model(path, state, -0.7, config,
+                      links.LinkLayout(data[0][0]).feature_names, trained_on,
+                      {'steps': 20})
+  with open(out / pretrain.INDEX, 'w') as f:
+    json.dump({'two_smp.pt': {'architecture': 'smp',
+                              'trained_on': trained_on}}, f)
+  return str(out), path, ids
+
+
+def _sources_for(task, ids):
+  info = _info(task)
+  return [SourceModel(s, baselines.source_path(s), info.state_names,
+                      info.action_names) for s in ids]
+
+
+def test_finetune_starts_every_run_from_the_pretrained_network(tiny_model):
+  directory, path, ids = tiny_model
+  found = pretrain.find_pretrained('smp', _sources_for('insert5/g', ids),
+                                   directory)
+  assert found == path
+  agent = agents.make('modular_finetune', ARMS[5], [0, 1, 2], SMALL,
+                      options={'pretrained': path}, architecture='smp')
+  payload = pretrain.load_model(path)
+  for name, tensor in payload['state']['actor'].items():
+    got = agent.actor.state_dict()[name]
+    for r in range(3):
+      torch.testing.assert_close(got[r], tensor[0], rtol=0, atol=0)
+  np.testing.assert_allclose(agent.log_std.detach().numpy(), -0.7)
+  np.testing.assert_array_equal(agent.obs_norm.mean[2],
+                                payload['state']['obs_norm']['mean'][0])
+  # It learns: PPO's update moves the weights.
+  venv = hetero_suite.VectorEnv.for_seeds('insert5', 'g', [0, 1, 2], 2)
+  loop.train(agent, venv, 3, episodes=2, max_env_steps=48)
+  assert (agent.num_updates >= 1).all()
+  assert not torch.equal(agent.actor.state_dict()['down_out.weight'][0],
+                         payload['state']['actor']['down_out.weight'][0])
+
+
+def test_zeroshot_acts_with_the_mean_and_never_learns(tiny_model):
+  _, path, _ = tiny_model
+  agent = agents.make('modular_zeroshot', ARMS[6], [0, 1], SMALL,
+                      options={'pretrained': path}, architecture='smp')
+  before = [p.detach().clone() for p in agent.parameters()]
+  venv = hetero_suite.VectorEnv.for_seeds('insert6', 'g_prime', [0, 1], 2)
+  obs = venv.reset().reshape(2, 2, -1)
+  mean, _ = agent.policy(obs)
+  np.testing.assert_allclose(agent.act(obs),
+                             np.clip(mean.double().numpy(), -1, 1))
+  loop.train(agent, venv, 2, episodes=2, max_env_steps=48)
+  assert (agent.num_updates >= 1).all()
+  for a, b in zip(agent.parameters(), before, strict=True):
+    torch.testing.assert_close(a, b, rtol=0, atol=0)
+
+
+def test_pretrained_models_that_do_not_fit_are_refused_in_one_line(
+    tiny_model, tmp_path):
+  directory, path, ids = tiny_model
+  # Other sources (or other files of them): no such pretrained model.
+  with pytest.raises(ValueError, match='pretrain one with') as err:
+    pretrain.find_pretrained('smp', _sources_for('insert5/g', ids[:1]),
+                             directory)
+  assert '\n' not in str(err.value)
+  with pytest.raises(ValueError, match='No pretrained transformer'):
+    pretrain.find_pretrained('transformer', _sources_for('insert5/g', ids),
+                             directory)
+  # Another architecture or size than the model's.
+  with pytest.raises(ValueError, match='has architecture'):
+    agents.make('modular_finetune', ARMS[3], [0], SMALL,
+                options={'pretrained': path}, architecture='transformer')
+  with pytest.raises(ValueError, match='has hidden 64'):
+    agents.make('modular_finetune', ARMS[3], [0], dict(SMALL, hidden=32),
+                options={'pretrained': path}, architecture='smp')
+  # Not a pretrained model at all.
+  with pytest.raises(ValueError, match='is not a pretrained modular model'):
+    pretrain.load_model(baselines.source_path('reacher2/G1'))
+  with pytest.raises(ValueError, match='does not exist'):
+    pretrain.load_model(str(tmp_path / 'none.pt'))

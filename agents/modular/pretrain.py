@@ -161,7 +161,7 @@ def distill(architecture, data, config=None, steps=2000, batch=256,
     optimizer.zero_grad()
     (total_actor + total_critic).backward()
     optimizer.step()
-    history[step] = (float(total_actor), float(total_critic))
+    history[step] = (float(total_actor.detach()), float(total_critic.detach()))
     if log_every and (step + 1) % log_every == 0:
       print(f'step {step + 1}/{steps}: actor {history[step, 0]:.4f}, '
             f'critic {history[step, 1]:.3f}', flush=True)
