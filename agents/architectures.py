@@ -13,7 +13,9 @@ The modular two read the links from the task's state names
 (`agents.modular.links`), so one set of weights runs on any N-link arm;
 they have one log std shared by all links (a per-dim std cannot carry over
 to another number of links) and a normaliser per feature, shared across
-links.
+links. Their sizes are their own constants (`smp.HIDDEN`,
+`transformer.D_MODEL`, ...), not `hidden` and `num_layers`, which size
+Table II's whole-body MLP.
 
 An import path `my_pkg.my_module:MyArchitecture` names your own: an object
 (or a class, built with no arguments) with `network(generators, task,
@@ -78,11 +80,8 @@ class Modular:
         raise ValueError(f'{self.name}: the actor gives heads x actions '
                          f'outputs, got {out_dim} for {task.act_dim} '
                          'actions.')
-    if self.cls is SMP:
-      return SMP(generators, layout, role, per_link, out_gain,
-                 hidden=config.hidden, num_layers=config.num_layers)
-    return self.cls(generators, layout, role, per_link, out_gain,
-                    hidden=config.hidden)
+    del config  # Their sizes are their own (agents/modular).
+    return self.cls(generators, layout, role, per_link, out_gain)
 
   def normalizer(self, num_seeds, task):
     layout = self.layout(task)

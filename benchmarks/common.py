@@ -5,10 +5,11 @@ import hetero_suite
 from agents import loop
 
 
-def build(method, task_id, num_seeds, **kwargs):
+def build(method, task_id, num_seeds, architecture=None, **kwargs):
   """(venv, agent, config) for `num_seeds` runs of `method` on `task_id`."""
   domain, task = task_id.split('/')
-  config = agents.PPOConfig()
+  config = agents.PPOConfig(**({} if architecture is None else
+                              {"architecture": architecture}))
   venv = hetero_suite.VectorEnv.for_seeds(domain, task, range(num_seeds),
                                           config.num_envs)
   info = agents.TaskInfo(task_id, venv.state_spec.names,

@@ -334,9 +334,15 @@ def test_pretrained_models_that_do_not_fit_are_refused_in_one_line(
   with pytest.raises(ValueError, match='has architecture'):
     agents.make('modular_finetune', ARMS[3], [0], SMALL,
                 options={'pretrained': path}, architecture='transformer')
-  with pytest.raises(ValueError, match='has hidden 64'):
-    agents.make('modular_finetune', ARMS[3], [0], dict(SMALL, hidden=32),
-                options={'pretrained': path}, architecture='smp')
+  payload = pretrain.load_model(path)
+  payload['state']['actor']['down_out.weight'] = torch.zeros(1, 5, 1)
+  other = str(tmp_path / 'other.pt')
+  pretrain.save_model(other, payload['state'], -0.7, payload['config'],
+                      payload['feature_names'], [], {})
+  with pytest.raises(ValueError, match='does not fit the agent') as err:
+    agents.make('modular_finetune', ARMS[3], [0], SMALL,
+                options={'pretrained': other}, architecture='smp')
+  assert '\n' not in str(err.value)
   # Not a pretrained model at all.
   with pytest.raises(ValueError, match='is not a pretrained modular model'):
     pretrain.load_model(baselines.source_path('reacher2/G1'))

@@ -218,15 +218,14 @@ def load_into(agent, payload, path='the pretrained model'):
   pretrained model: networks, shared log std and normaliser statistics.
 
   Raises:
-    ValueError: one line, if the model's architecture, sizes or features
-      differ from the agent's.
+    ValueError: one line, if the model's architecture, network sizes or
+      features differ from the agent's.
   """
   cfg = payload['config']
   mine = agent.config
-  for key in ('architecture', 'hidden', 'num_layers'):
-    if cfg[key] != getattr(mine, key):
-      raise ValueError(f'{path} has {key} {cfg[key]!r}; the agent has '
-                       f'{getattr(mine, key)!r}.')
+  if cfg['architecture'] != mine.architecture:
+    raise ValueError(f'{path} has architecture {cfg["architecture"]!r}; the '
+                     f'agent has {mine.architecture!r}.')
   layout = links.LinkLayout(agent.task)
   if tuple(payload['feature_names']) != layout.feature_names:
     raise ValueError(f'{path} was trained on features '
@@ -238,8 +237,13 @@ def load_into(agent, payload, path='the pretrained model'):
     return {k: v.expand(runs, *v.shape[1:]).clone() for k, v in state.items()}
 
   state = payload['state']
-  agent.actor.load_state_dict(tiled(state['actor']))
-  agent.critic.load_state_dict(tiled(state['critic']))
+  try:
+    agent.actor.load_state_dict(tiled(state['actor']))
+    agent.critic.load_state_dict(tiled(state['critic']))
+  except RuntimeError as err:  # Another size of network.
+    first = str(err).strip().splitlines()[-1].strip()
+    raise ValueError(f'{path} does not fit the agent\'s networks: '
+                     f'{first}') from None
   with torch.no_grad():
     agent.log_std.fill_(float(payload['log_std']))
   agent.obs_norm.load_state_dict(

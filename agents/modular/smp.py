@@ -9,6 +9,12 @@ One module per direction, shared by every link of every arm:
   m_down_{i-1}) (the root's parent message is 0) gives its output (the
   action's mean, or its value) and the message m_down_i to its child.
 
+Each module has `LAYERS` = 2 linear layers with `HIDDEN` = 32 units
+between them (f_down's second layer is its two heads, the message and the
+output): per link and direction about a tenth of Table II's whole-body
+MLP, so that six links in two passes cost a few MLPs, the 2-core budget
+(docs/performance.md).
+
 x_i is link i's token (`links.LinkLayout.tokens`). Messages have
 `MESSAGE` = 32 dims (the issue's size; SMP's own code uses 32 too) and
 pass through tanh: bounded, so that a chain longer than any pretraining saw
@@ -26,6 +32,8 @@ from torch import nn
 from agents import networks
 
 MESSAGE = 32
+HIDDEN = 32
+LAYERS = 2
 
 
 def _linear(layer, x, runs):
@@ -40,7 +48,7 @@ class SMP(nn.Module):
   """Bottom-up then top-down message passing along the arm's chain."""
 
   def __init__(self, generators, layout, role, out_per_link, out_gain,
-               hidden=64, num_layers=3, message=MESSAGE):
+               hidden=HIDDEN, num_layers=LAYERS, message=MESSAGE):
     """Builds f_up and f_down.
 
     Args:
@@ -74,26 +82,60 @@ class SMP(nn.Module):
                                            out_gain)
 
   def per_link(self, z, runs=None, layout=None):
-    """Each link's outputs [R, B, N, out_per_link] on inputs z [R, B, D]."""
+    """Each link's outputs [R, B, N, out_per_link] on inputs z [R, B, D].
+
+    The first layer of each module is split by its inputs: the tokens' part
+    (and, top-down, the bottom-up messages' part) is one matmul over all
+    links at once, so that the loops along the chain hold only what must be
+    sequential, the message inputs. The same function as concatenating the
+    inputs, in fewer and larger products.
+    """
     layout = layout or self.layout
     tokens = layout.tokens(z)
-    r, b, n, _ = tokens.shape
-    zeros = tokens.new_zeros(r, b, self.message)
-    up, message = [None] * n, zeros
-    for i in reversed(range(n)):  # Tip to root.
-      x = torch.cat([tokens[:, :, i], message], -1)
-      *hidden, last = self.up
-      for layer in hidden:
-        x = torch.relu(_linear(layer, x, runs))
-      message = up[i] = torch.tanh(_linear(last, x, runs))
-    outs, message = [], zeros
-    for i in range(n):  # Root to tip.
-      x = torch.cat([tokens[:, :, i], up[i], message], -1)
-      for layer in self.down:
-        x = torch.relu(_linear(layer, x, runs))
-      message = torch.tanh(_linear(self.down_message, x, runs))
-      outs.append(_linear(self.down_out, x, runs))
-    return torch.stack(outs, -2)
+    r, b, n, f = tokens.shape
+    m = self.message
+
+    def weights(layer):
+      w, bias = layer.weight, layer.bias
+      return (w, bias) if runs is None else (w[runs], bias[runs])
+
+    def over_links(x, w, bias=None):  # [R, B, N, in] @ [R, in, out]
+      flat = x.reshape(r, b * n, x.shape[-1])
+      out = torch.bmm(flat, w) if bias is None else torch.baddbmm(bias, flat,
+                                                                  w)
+      return out.reshape(r, b, n, -1)
+
+    # Bottom-up, tip to root. (split and unbind, not slices: their
+    # gradients are one concatenation, not a zero-filled tensor per slice.)
+    w0, b0 = weights(self.up[0])
+    w_token, w_child = torch.split(w0, [f, m], 1)
+    pre = torch.unbind(over_links(tokens, w_token, b0), 2)
+    rest = [weights(layer) for layer in self.up[1:]]
+    message = tokens.new_zeros(r, b, m)
+    up = [None] * n
+    for i in reversed(range(n)):
+      x = torch.baddbmm(pre[i], message, w_child)
+      for w, bias in rest:
+        x = torch.baddbmm(bias, torch.relu(x), w)
+      message = up[i] = torch.tanh(x)
+    # Top-down, root to tip: the bottom-up messages are all known now.
+    w0, b0 = weights(self.down[0])
+    w_token, w_up, w_parent = torch.split(w0, [f, m, m], 1)
+    pre = torch.unbind(over_links(tokens, w_token, b0) + over_links(
+        torch.stack(up, 2), w_up), 2)
+    rest = [weights(layer) for layer in self.down[1:]]
+    w_msg, b_msg = weights(self.down_message)
+    message = tokens.new_zeros(r, b, m)
+    hidden = []
+    for i in range(n):
+      x = torch.relu(torch.baddbmm(pre[i], message, w_parent))
+      for w, bias in rest:
+        x = torch.relu(torch.baddbmm(bias, x, w))
+      hidden.append(x)
+      if i < n - 1:
+        message = torch.tanh(torch.baddbmm(b_msg, x, w_msg))
+    w_out, b_out = weights(self.down_out)
+    return over_links(torch.stack(hidden, 2), w_out, b_out)
 
   def forward(self, z, layout=None):
     layout = layout or self.layout

@@ -8,11 +8,13 @@ enters because attention alone is blind to order: without it the base
 joint and the tip joint, whose torques do very different things, would
 differ only through their angles. The codes are fixed rather than learned
 (MetaMorph learns them) so that links beyond the pretraining's longest arm
-get codes too. Then `LAYERS` = 2 pre-norm encoder blocks (`HEADS` = 2
-heads of self-attention over the links, a ReLU feed-forward of `hidden`
+get codes too. Then `LAYERS` = 1 pre-norm encoder block (`HEADS` = 2
+heads of self-attention over the links, a ReLU feed-forward of `FFN` = 64
 units), a final norm, and a linear output per link; the critic averages
 the links' values, as the SMP critic. Norms carry no learned scale (one
-per run would add nothing here but parameters).
+per run would add nothing here but parameters). The sizes are the 2-core
+budget's (docs/performance.md): one block, because attention over the
+links, a tiny product per (run, state, head), costs most of the time.
 """
 
 import math
@@ -27,14 +29,15 @@ from agents.modular.smp import _linear
 
 D_MODEL = 32
 HEADS = 2
-LAYERS = 2
+LAYERS = 1
+FFN = 64
 
 
 class Transformer(nn.Module):
   """Self-attention over the arm's links."""
 
   def __init__(self, generators, layout, role, out_per_link, out_gain,
-               hidden=64, d_model=D_MODEL, heads=HEADS, layers=LAYERS):
+               hidden=FFN, d_model=D_MODEL, heads=HEADS, layers=LAYERS):
     super().__init__()
     if d_model % heads or d_model % 4:
       raise ValueError(f'd_model must divide by heads and by 4, got '
