@@ -120,6 +120,11 @@ class SourceModel:
       raise ValueError(f'Source {source_id} ({path}) does not fit the '
                        f'target: {err}') from None
     cfg = payload['config']
+    if cfg.get('architecture', 'mlp') != 'mlp':
+      raise ValueError(f'Source model {path!r} is a {cfg["architecture"]!r} '
+                       'network; a source model is an MLP PPO run (a '
+                       'modular one transfers as a pretrained model: '
+                       'modular.pretrained).')
     if cfg.get('policy_head', 'gaussian') != 'gaussian':
       raise ValueError(f'Source model {path!r} has the '
                        f'{cfg["policy_head"]!r} policy head; a source model '

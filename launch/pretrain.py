@@ -57,8 +57,8 @@ _SOURCES_DIR = flags.DEFINE_string(
     'every protocol transfers from (baselines/sources/).')
 _OUT = flags.DEFINE_string('out', 'pretrained', 'Where the model and '
                            'models.json go.')
-_STEPS = flags.DEFINE_integer('steps', 2000, 'Gradient steps.')
-_BATCH = flags.DEFINE_integer('batch', 256, 'States per task per step.')
+_STEPS = flags.DEFINE_integer('steps', 500, 'Gradient steps.')
+_BATCH = flags.DEFINE_integer('batch', 1024, 'States per task per step.')
 _ROLLOUT = flags.DEFINE_integer('rollout_steps', 500, 'Control steps per env '
                                 'of each source\'s rollouts (5 episodes).')
 _ENVS = flags.DEFINE_integer('envs', 10, 'Envs per source.')

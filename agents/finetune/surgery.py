@@ -62,6 +62,12 @@ def check_compatible(source, target_config, name='finetune'):
     name: the agent, for the message.
   """
   src = source.config
+  if target_config.architecture != 'mlp':
+    raise ValueError(
+        f"{name}: weight surgery transplants a source's MLP into an MLP; "
+        f'ppo.architecture is {target_config.architecture!r} (valid: mlp; a '
+        'modular network starts from a pretrained one in '
+        'modular_finetune_smp or modular_finetune_transformer).')
   for key in ('hidden', 'num_layers'):
     if src[key] != getattr(target_config, key):
       raise ValueError(
