@@ -40,9 +40,10 @@ def test_ladder_sources_are_recorded():
 
 
 # The reference scores of the default protocol hold the paper's six methods
-# and the four baselines; GAE's the paper's six.
+# and the five baselines; GAE's the paper's six.
 ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
-               'ptf', 'finetune', 'kickstart', 'source_policy', 'distill')
+               'ptf', 'finetune', 'kickstart', 'source_policy', 'distill',
+               'shaping')
 
 
 def _default_set_sha256():
@@ -58,7 +59,7 @@ def _check_sources(results):
   read; PPO reads none."""
   shipped = _default_set_sha256()
   for r in results:
-    if r['method'] == 'ppo':
+    if r['method'] == 'ppo' or r['method'].startswith('ppo_'):
       assert r['source_sha256'] == {}
     else:
       assert r['source_sha256'] and all(

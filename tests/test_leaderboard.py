@@ -322,7 +322,11 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
   proc = _run(['--references', 'workdir/kick_ladder', '--out=board',
                '--nobudget_check'], tmp_path, 'launch.leaderboard')
   assert proc.returncode == 0, proc.stderr[-3000:]
-  assert 'kickstart:Kickstart: rank 11 of 11, group' in proc.stdout
+  with open(os.path.join(ROOT, 'baselines', 'scores', 'ladder.json')) as f:
+    entries = len({r['method'] for r in json.load(f)['results']}) + 1
+  # A tiny budget: last of the references and the entry.
+  assert (f'kickstart:Kickstart: rank {entries} of {entries}, group'
+          in proc.stdout), proc.stdout
   assert 'P(> ppo)' in proc.stdout
   data = json.loads((tmp_path / 'board' / 'leaderboard.json').read_text())
   tiers = {b['tier']: b for b in data['boards']}

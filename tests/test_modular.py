@@ -348,3 +348,59 @@ def test_pretrained_models_that_do_not_fit_are_refused_in_one_line(
     pretrain.load_model(baselines.source_path('reacher2/G1'))
   with pytest.raises(ValueError, match='does not exist'):
     pretrain.load_model(str(tmp_path / 'none.pt'))
+
+
+def test_weight_surgery_refuses_a_modular_network():
+  from tests.test_baselines_agents import _sources  # pylint: disable=import-outside-toplevel
+  for method in ('finetune', 'source_policy'):
+    with pytest.raises(ValueError, match='weight surgery transplants'):
+      agents.make(method, ARMS[3], [0], dict(SMALL, architecture='smp'),
+                  sources=_sources(), options={'source': 'reacher2/G1'})
+
+
+@pytest.mark.parametrize('architecture', ['mlp', 'transformer'])
+def test_the_ladder_runs_the_new_families_from_the_shipped_model(
+    tmp_path, architecture):
+  # The issue's command (at a tiny budget), with PPO's architecture at its
+  # default and as the transformer: modular_finetune_smp keeps its own.
+  workdir = tmp_path / 'w'
+  proc = subprocess.run(
+      [sys.executable, '-m', 'launch.run', '--config=configs/ladder.py',
+       '--config.methods=ppo,modular_finetune_smp,shaping',
+       f'--config.ppo.architecture={architecture}',
+       '--config.targets=insert6/g', '--config.num_seeds=2',
+       '--config.episodes=4', '--config.ppo.rollout_length=16',
+       '--config.ppo.num_envs=2', f'--workdir={workdir}'],
+      capture_output=True, text=True, cwd=tmp_path, check=False,
+      env=dict(os.environ, MUJOCO_GL='egl'))
+  assert proc.returncode == 0, proc.stderr[-3000:]
+  with open(workdir / 'report.json') as f:
+    rows = {r['method']: r for r in json.load(f)['results']}
+  assert set(rows) == {'ppo', 'modular_finetune_smp', 'shaping'}
+  assert rows['ppo']['source_sha256'] == {}
+  assert len(rows['modular_finetune_smp']['source_sha256']) == 8
+  with open(workdir / 'config.json') as f:
+    assert json.load(f)['ppo']['architecture'] == architecture
+
+
+def test_the_shipped_pretrained_models_are_what_models_json_says():
+  directory = pretrain.default_directory()
+  index = pretrain.read_index(directory)
+  assert sorted(index) == ['ladder_smp.pt', 'ladder_transformer.pt',
+                           'paper_smp.pt', 'paper_transformer.pt']
+  shipped = {t: file_sha256(baselines.source_path(t))
+             for t in ('reacher2/G1', 'reacher2/G2', 'reacher2/G3',
+                       'reacher2/G4', 'insert3/g', 'insert3/g_prime',
+                       'insert4/g', 'insert4/g_prime')}
+  for name, entry in index.items():
+    path = os.path.join(directory, name)
+    assert file_sha256(path) == entry['sha256'], name
+    payload = pretrain.load_model(path)
+    assert payload['config']['architecture'] == entry['architecture']
+    tasks = [t['task'] for t in entry['trained_on']]
+    assert len(tasks) == (8 if name.startswith('ladder') else 4)
+    for t in entry['trained_on']:
+      assert shipped[t['task']] == t['source_sha256'], (name, t)
+    # Its own tasks' success, as measured when it was written.
+    assert set(entry['success']) == set(tasks)
+    assert payload['quality'] == entry['success']
