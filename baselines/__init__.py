@@ -8,6 +8,10 @@
   by the criterion of configs/base.py). `sources/paper/`: the same, trained
   under the paper protocol (`configs/sources.py`), selectable with
   `--config.sources_dir`.
+- `modular/`: modular networks (SMP, transformer) pretrained by
+  distillation of each tier's source models (`python -m launch.pretrain`),
+  with `modular/models.json` (hashes, sources, budget, success on the
+  sources' tasks); the modular methods' starting points.
 - `paper_tables.json`: the paper's Tables III and IV.
 - `calibration/`: the PPO calibration searches of the paper and authors
   protocols; `input_rules/`: the study that decided the source-input rule

@@ -404,3 +404,18 @@ def test_the_shipped_pretrained_models_are_what_models_json_says():
     # Its own tasks' success, as measured when it was written.
     assert set(entry['success']) == set(tasks)
     assert payload['quality'] == entry['success']
+
+
+@pytest.mark.parametrize('method', ['apgt', 'ptf', 'kickstart', 'distill',
+                                    'shaping'])
+def test_every_agent_built_on_ppo_trains_a_modular_network(method):
+  from tests.test_baselines_agents import _sources  # pylint: disable=import-outside-toplevel
+  venv = hetero_suite.VectorEnv.for_seeds('reacher3', 'g', [0, 1], 2)
+  agent = agents.make(method, ARMS[3], [0, 1],
+                      dict(SMALL, architecture='smp'), sources=_sources())
+  before = [p.detach().clone() for p in agent.actor.parameters()]
+  loop.train(agent, venv, 2, episodes=2, max_env_steps=48)
+  assert (agent.num_updates >= 2).all()
+  assert agent.obs_norm.mean.shape == (2, 7)
+  assert any(not torch.equal(a, b) for a, b in
+             zip(agent.actor.parameters(), before, strict=True))
