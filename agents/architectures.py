@@ -128,7 +128,11 @@ def resolve(name):
                      f'from {name!r}: {err}.') from None
   found = getattr(module, attr, None)
   if isinstance(found, type):
-    found = found()
+    try:
+      found = found()
+    except TypeError as err:
+      raise ValueError(f'{name!r} is a class that cannot be built with no '
+                       f'arguments: {err}.') from None
   if not all(hasattr(found, k) for k in ('network', 'normalizer',
                                           'shared_log_std')):
     raise ValueError(f'{name!r} is not an architecture (an object with '

@@ -28,7 +28,7 @@ class EpisodeLog:
 BUDGET_UNITS = ('episodes', 'updates')
 
 
-def _step(agent, venv, obs, shape):
+def step(agent, venv, obs, shape):
   """One control step of every env: the agent acts on `obs` [R, B, D] and
   observes the transition. Returns (next_obs [R, B, D], terminated [R * B],
   truncated [R * B], info) as the VectorEnv gave them (flat)."""
@@ -105,7 +105,7 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
   while (done_count < episodes).any():
     active = done_count < episodes
     log.env_steps += active * num_envs
-    next_obs, terminated, truncated, info = _step(agent, venv, obs, shape)
+    next_obs, terminated, truncated, info = step(agent, venv, obs, shape)
     ended = (terminated | truncated).reshape(shape)
     if ended.any():
       runs, envs = np.nonzero(ended)
@@ -150,7 +150,7 @@ def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
   steps = 0
   while (filled < updates).any():
     log.env_steps += filled < updates
-    next_obs, terminated, truncated, info = _step(agent, venv, obs, shape)
+    next_obs, terminated, truncated, info = step(agent, venv, obs, shape)
     # The update first: one made at an episode's last step is that
     # episode's.
     before = np.array(agent.num_updates)

@@ -37,8 +37,9 @@ _APGT = re.compile(r'^apgt_a(\d+(?:\.\d+)?)$')
 # A number with a leading zero (`05`, `025`, `01`) is no number anyone
 # writes: it is `0.5` with the dot left out, so it is never read as 5.
 _LEADING_ZERO = re.compile(r'^0\d')
-_VALID = ('ppo, apgt_a<alpha> (alpha in [0, 1], e.g. apgt_a0.5), ptf, '
-          + ', '.join(BASELINE_METHODS + MODULAR_METHODS))
+_VALID = ('ppo, apgt_a<alpha> (alpha in [0, 1]), ptf, '
+          + ', '.join(BASELINE_METHODS)
+          + ', {ppo,modular_zeroshot,modular_finetune}_{smp,transformer}')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,6 +121,9 @@ def parse(name: str) -> Method:
     if kind == 'ppo':  # PPO with the architecture, from scratch.
       return Method(name, 'ppo', {'architecture': arch}, None)
     return Method(name, kind, {'architecture': arch}, 'modular')
+  if name in ('modular_finetune', 'modular_zeroshot'):
+    # The agents themselves: their architecture's default (smp).
+    return Method(name, name, {}, 'modular')
   if name in ('ptf', 'apgt') + BASELINE_METHODS:
     # `apgt` alone: the agent's default alpha.
     return Method(name, name, {}, name)
@@ -137,4 +141,4 @@ def parse(name: str) -> Method:
   registered = f', registered agents {", ".join(others)}' if others else ''
   raise ValueError(
       f'Unknown method {name!r}; valid: {_VALID}{registered}, or an import '
-      "path 'my_pkg.my_module:MyAgent'.")
+      "path 'pkg.module:Agent'.")

@@ -269,8 +269,9 @@ def tiny_model(tmp_path_factory):
                       links.LinkLayout(data[0][0]).feature_names, trained_on,
                       {'steps': 20})
   with open(out / pretrain.INDEX, 'w') as f:
-    json.dump({'two_smp.pt': {'architecture': 'smp',
-                              'trained_on': trained_on}}, f)
+    json.dump({'two_smp.pt': {'architecture': 'smp', 'sha256':
+                              file_sha256(path), 'trained_on': trained_on}},
+              f)
   return str(out), path, ids
 
 
@@ -343,6 +344,20 @@ def test_pretrained_models_that_do_not_fit_are_refused_in_one_line(
     agents.make('modular_finetune', ARMS[3], [0], SMALL,
                 options={'pretrained': other}, architecture='smp')
   assert '\n' not in str(err.value)
+  with pytest.raises(ValueError, match='trained on normalised'):
+    agents.make('modular_finetune', ARMS[3], [0],
+                dict(SMALL, norm_obs=False), options={'pretrained': path},
+                architecture='smp')
+  # A file that is not the one models.json describes.
+  index = pretrain.read_index(directory)
+  index['two_smp.pt']['sha256'] = '0' * 64
+  changed = tmp_path / 'changed'
+  changed.mkdir()
+  (changed / 'two_smp.pt').write_bytes(open(path, 'rb').read())
+  (changed / pretrain.INDEX).write_text(json.dumps(index))
+  with pytest.raises(ValueError, match='SHA-256 differs'):
+    pretrain.find_pretrained('smp', _sources_for('insert5/g', ids),
+                             str(changed))
   # Not a pretrained model at all.
   with pytest.raises(ValueError, match='is not a pretrained modular model'):
     pretrain.load_model(baselines.source_path('reacher2/G1'))
@@ -419,3 +434,23 @@ def test_every_agent_built_on_ppo_trains_a_modular_network(method):
   assert agent.obs_norm.mean.shape == (2, 7)
   assert any(not torch.equal(a, b) for a, b in
              zip(agent.actor.parameters(), before, strict=True))
+
+
+def test_multi_morphology_ppo_trains_one_network_on_every_task():
+  # Route (b): two tasks of other link counts, two rounds of one update
+  # each; one network, its normaliser pooling both tasks' observations.
+  cfg = dict(SMALL, rollout_length=64)
+  state, log_std, history = pretrain.multi_morphology_ppo(
+      'smp', ['reacher2/G1', 'insert3/g'], 2, cfg, seed=3)
+  assert history.shape == (2, 2)
+  assert np.isfinite(log_std)
+  fresh = architectures.resolve('smp').network(
+      [torch.Generator().manual_seed(3)], ARMS[2], 'actor', 2, 0.01,
+      PPOConfig(**cfg, architecture='smp'))
+  assert any(not torch.equal(state['actor'][k], v)
+             for k, v in fresh.state_dict().items())
+  # Both tasks' steps were folded in: 2 rounds x 2 tasks x 2 envs x 64
+  # steps, times the dims of each feature (joint_cos: 2 links, then 3).
+  count = state['obs_norm']['count'].numpy()[0]
+  np.testing.assert_allclose(count[0], 2 * 2 * 64 * (2 + 3) + 1e-4)
+  np.testing.assert_allclose(count[2], 2 * 2 * 64 * 2 + 1e-4)  # goal/x

@@ -32,6 +32,7 @@ from agents import architectures
 from agents import core
 from agents.modular import links
 from agents.normalizer import FeatureNormalizer
+from agents.sources import file_sha256
 from agents.ppo.config import PPOConfig
 from hetero_suite import atomic
 
@@ -226,6 +227,11 @@ def load_into(agent, payload, path='the pretrained model'):
   if cfg['architecture'] != mine.architecture:
     raise ValueError(f'{path} has architecture {cfg["architecture"]!r}; the '
                      f'agent has {mine.architecture!r}.')
+  if bool(cfg.get('norm_obs', True)) != bool(mine.norm_obs):
+    raise ValueError(f'{path} was trained on normalised observations '
+                     f'(norm_obs {cfg.get("norm_obs", True)}); the agent has '
+                     f'ppo.norm_obs={mine.norm_obs} (valid: '
+                     f'{cfg.get("norm_obs", True)}).')
   layout = links.LinkLayout(agent.task)
   if tuple(payload['feature_names']) != layout.feature_names:
     raise ValueError(f'{path} was trained on features '
@@ -269,7 +275,9 @@ def read_index(directory):
 
 def find_pretrained(architecture, sources, directory=None):
   """The pretrained model of `architecture` whose training sources are
-  exactly `sources` (the same tasks, the same model files by SHA-256).
+  exactly `sources` (the same tasks, the same model files by SHA-256), by
+  distillation (route (a); a route (b) model is named by
+  `modular.pretrained`).
 
   Args:
     architecture: 'smp' or 'transformer'.
@@ -285,11 +293,102 @@ def find_pretrained(architecture, sources, directory=None):
   for name, entry in sorted(read_index(directory).items()):
     got = sorted((t['task'], t['source_sha256'])
                  for t in entry['trained_on'])
-    if entry['architecture'] == architecture and got == wanted:
-      return os.path.join(directory, name)
+    if (entry['architecture'] == architecture and got == wanted
+        and entry.get('route', 'distill') == 'distill'):
+      path = os.path.join(directory, name)
+      if file_sha256(path) != entry['sha256']:
+        raise ValueError(f'{path} is not the model {INDEX} describes (its '
+                         'SHA-256 differs); pretrain it again.')
+      return path
   ids = ','.join(s.source_id for s in sources)
   raise ValueError(
       f'No pretrained {architecture} model in {directory} was trained on '
       f'these sources ({ids}, these model files); pretrain one with '
       f'python -m launch.pretrain --architecture={architecture} '
       f'--sources={ids} --out=DIR, then set modular.pretrained=DIR/FILE.')
+
+
+class _Bound(torch.nn.Module):
+  """A shared modular network seen through one task's layout (PPO calls
+  `actor(z)` with no layout)."""
+
+  def __init__(self, net, layout):
+    super().__init__()
+    self.net, self.layout = net, layout
+
+  def forward(self, z):
+    return self.net(z, layout=self.layout)
+
+  def forward_runs(self, z, runs):
+    return self.net.forward_runs(z, runs, layout=self.layout)
+
+
+def multi_morphology_ppo(architecture, task_ids, rounds, config=None, seed=0,
+                         log_every=0):
+  """Route (b), SMP's own: one modular network trained by PPO on the source
+  tasks themselves, round-robin, goal-conditioned through the goal dims.
+
+  One PPO per task (one run each, `config`'s rollout) shares the actor, the
+  critic, the log std and the optimizer; each round gives every task in
+  turn one rollout and one update, and the per-feature normaliser's
+  statistics pass from task to task, so that they pool every task's
+  observations exactly.
+
+  Args:
+    architecture: 'smp' or 'transformer'.
+    task_ids: the source tasks, e.g. the ladder's eight.
+    rounds: rounds of one update per task.
+    config: PPO's config (its architecture is replaced).
+    seed: the weights', the envs' and the noise's seed.
+    log_every: print each task's success every this many rounds (0: never).
+
+  Returns:
+    (state, log_std, history): the model's state (`save_model`'s), its
+    shared log std, and the success of the episodes each task ended in each
+    round [rounds, tasks] (NaN where none ended).
+  """
+  from agents import loop  # pylint: disable=import-outside-toplevel
+  from agents.ppo.agent import PPO  # pylint: disable=import-outside-toplevel
+  cfg = PPOConfig.from_any(config, architecture=architecture)
+  infos, venvs = [], []
+  for k, task_id in enumerate(task_ids):
+    domain, goal = task_id.split('/')
+    venvs.append(hetero_suite.VectorEnv.for_seeds(domain, goal, [seed + k],
+                                                  cfg.num_envs))
+    infos.append(core.TaskInfo(task_id, venvs[-1].state_spec.names,
+                               venvs[-1].action_spec.names))
+  learners = [PPO(info, [seed + k], cfg) for k, info in enumerate(infos)]
+  lead = learners[0]
+  actor, critic = lead.actor, lead.critic
+  for learner, info in zip(learners, infos, strict=True):
+    layout = links.LinkLayout(info)
+    links.check_same_features(links.LinkLayout(infos[0]), layout)
+    learner.actor, learner.critic = _Bound(actor, layout), _Bound(critic,
+                                                                  layout)
+    learner.log_std = lead.log_std
+    learner.optimizer = lead.optimizer
+  stats = lead.obs_norm.state_dict()
+  history = np.full((rounds, len(task_ids)), np.nan)
+  shape = (1, cfg.num_envs)
+  # Each task's envs go on from round to round (an episode spans rounds).
+  obs = [venv.reset().reshape(shape + (-1,)) for venv in venvs]
+  for n in range(rounds):
+    for k, (learner, venv) in enumerate(zip(learners, venvs, strict=True)):
+      learner.obs_norm.load_state_dict(stats)
+      ended = []
+      metrics = None
+      while metrics is None:  # One rollout, then its update.
+        obs[k], terminated, truncated, info = loop.step(learner, venv,
+                                                        obs[k], shape)
+        ended += list(info['success'][terminated | truncated])
+        metrics = learner.update()
+      stats = learner.obs_norm.state_dict()
+      if ended:
+        history[n, k] = np.mean(ended)
+    if log_every and (n + 1) % log_every == 0:
+      print(f'round {n + 1}/{rounds}: success '
+            + ', '.join(f'{t} {s:.2f}' for t, s in zip(
+                task_ids, history[n], strict=True)), flush=True)
+  state = {'actor': actor.state_dict(), 'critic': critic.state_dict(),
+           'obs_norm': {k: torch.as_tensor(v) for k, v in stats.items()}}
+  return state, float(lead.log_std.detach().mean()), history

@@ -6,7 +6,9 @@ Russell, ICML 1999), which leaves the optimal policy unchanged: the
 potential phi is the selected source's critic V_S on the target state,
 reconstructed in the source's layout (`agents.sources.SourceModel.value`),
 phi(s') = 0 at a terminal state and phi(final observation) at a time
-limit (`learning.next_potentials`). The critic learns the shaped return;
+limit (`learning.next_potentials`); where `bootstrap_truncation` is False
+the time limit counts as terminal, phi(s') = 0 there too, as the critic
+bootstraps nothing there. The critic learns the shaped return;
 the episode returns the launcher records are the environment's.
 
 Which source: per run, once, by eq. (10) on the first rollout, with that
