@@ -92,7 +92,10 @@ def get_config(protocol=protocols.DEFAULT):
   # workdir (such as the shipped baselines/sources) is only replaced with
   # the launcher's --overwrite flag.
   config.export_sources_to = ''
-  config.ppo = ml_collections.ConfigDict(PPOConfig().to_dict())  # Table II.
+  # PPO's settings (Table II; agents/ppo/config.py documents each), shared
+  # by every method built on PPO. ppo.architecture: 'mlp' (Table II's), or
+  # 'smp' / 'transformer' (one network over the arm's links, docs/agents.md).
+  config.ppo = ml_collections.ConfigDict(PPOConfig().to_dict())
   # The proposed agent (Sec. III).
   config.apgt = ml_collections.ConfigDict({
       'archive_size': 1024,  # K, latest target states kept (Alg. 2).

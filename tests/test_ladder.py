@@ -44,6 +44,10 @@ def test_ladder_sources_are_recorded():
 ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                'ptf', 'finetune', 'kickstart', 'source_policy', 'distill',
                'shaping')
+# The ladder's also hold the modular family's scored there so far.
+LADDER_METHODS = ALL_METHODS + ('ppo_smp', 'modular_zeroshot_smp',
+                                'modular_zeroshot_transformer',
+                                'modular_finetune_smp')
 
 
 def _default_set_sha256():
@@ -72,13 +76,13 @@ def test_ladder_reference_scores_hold_the_hard_property():
   rows = {(r['target'], r['method']): r for r in report['results']}
   targets = ladder.get_config().targets.split(',')
   for target in targets:
-    for method in ALL_METHODS:
+    for method in LADDER_METHODS:
       row = rows[(target, method)]
       assert row['num_seeds'] == 20 and row['episodes'] == 600
       assert row['protocol'] == 'paper' and row['commits']
     # Hard: PPO alone ends at most half-way at the ladder's budget.
     assert rows[(target, 'ppo')]['final_success']['iqm'] <= 0.5
-  assert len(rows) == 4 * len(ALL_METHODS)
+  assert len(rows) == 4 * len(LADDER_METHODS)
   _check_sources(report['results'])
 
 

@@ -2,6 +2,7 @@
 like-for-like command, the ETA, PPO first in report.md, and a headless GL
 backend picked by default."""
 
+import json
 import os
 import subprocess
 import sys
@@ -163,7 +164,10 @@ def test_the_reference_listing_says_what_each_short_name_means():
   assert 'gae protocol' in lines['ref:insert4']
   assert lines['ref:insert4'].endswith(
       'beside a paper-protocol workdir it means ref:paper_protocol/insert4')
+  with open(os.path.join(baselines.SCORES_DIR, 'paper_protocol',
+                         'insert4.json')) as f:
+    entries = len(json.load(f)['results'])
   assert lines['ref:paper_protocol/insert4'].endswith(
-      'paper protocol, 20 entries')
+      f'paper protocol, {entries} entries')
   assert lines['ref:ladder'].endswith(
       'beside a gae-protocol workdir it means ref:ladder_gae')
