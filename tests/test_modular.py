@@ -401,8 +401,9 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
 def test_the_shipped_pretrained_models_are_what_models_json_says():
   directory = pretrain.default_directory()
   index = pretrain.read_index(directory)
-  assert sorted(index) == ['ladder_smp.pt', 'ladder_transformer.pt',
-                           'paper_smp.pt', 'paper_transformer.pt']
+  assert sorted(index) == ['ladder_smp.pt', 'ladder_smp_ppo.pt',
+                           'ladder_transformer.pt', 'paper_smp.pt',
+                           'paper_transformer.pt']
   shipped = {t: file_sha256(baselines.source_path(t))
              for t in ('reacher2/G1', 'reacher2/G2', 'reacher2/G3',
                        'reacher2/G4', 'insert3/g', 'insert3/g_prime',
@@ -415,7 +416,11 @@ def test_the_shipped_pretrained_models_are_what_models_json_says():
     tasks = [t['task'] for t in entry['trained_on']]
     assert len(tasks) == (8 if name.startswith('ladder') else 4)
     for t in entry['trained_on']:
-      assert shipped[t['task']] == t['source_sha256'], (name, t)
+      # Distilled from the shipped source models; route (b) read none.
+      want = None if entry['route'] == 'ppo' else shipped[t['task']]
+      assert t['source_sha256'] == want, (name, t)
+    assert entry['route'] == ('ppo' if name.endswith('_ppo.pt')
+                              else 'distill')
     # Its own tasks' success, as measured when it was written.
     assert set(entry['success']) == set(tasks)
     assert payload['quality'] == entry['success']
