@@ -65,23 +65,24 @@ def save(path, agent, seed_indices=None):
     torch.save(payload, f)
 
 
-def load(path):
-  """Reads a checkpoint's payload.
+def load(path, file_format=FORMAT, what='Checkpoint',
+         kind='a hetero-suite checkpoint'):
+  """Reads a checkpoint's payload (or another tensor-only payload of
+  `file_format`, e.g. a pretrained modular model's).
 
   Raises:
     ValueError: naming the file, if it is missing, corrupt, holds anything
-      but tensors and plain data, or is not a hetero-suite checkpoint.
+      but tensors and plain data, or is not `kind`.
   """
   try:
     payload = torch.load(path, map_location='cpu', weights_only=True)
   except FileNotFoundError:
-    raise ValueError(f'Checkpoint {path!r} does not exist.') from None
+    raise ValueError(f'{what} {path!r} does not exist.') from None
   except Exception as err:  # pylint: disable=broad-except
-    raise ValueError(f'Checkpoint {path!r} is corrupt or not a tensor-only '
+    raise ValueError(f'{what} {path!r} is corrupt or not a tensor-only '
                      f'file: {type(err).__name__}: {err}'.strip()) from None
-  if not isinstance(payload, dict) or payload.get('format') != FORMAT:
-    raise ValueError(f'{path!r} is not a hetero-suite checkpoint (format '
-                     f'{FORMAT}).')
+  if not isinstance(payload, dict) or payload.get('format') != file_format:
+    raise ValueError(f'{path!r} is not {kind} (format {file_format}).')
   return payload
 
 

@@ -40,12 +40,16 @@ class RunningNormalizer:
   def normalize(self, x, runs=None):
     """Normalises x [R, ..., D] with each run's statistics (or x [U, ...,
     D] with those of the runs `runs` [U])."""
-    mean, var = self.mean, self.var
-    if runs is not None:
-      mean, var = mean[runs], var[runs]
+    mean, var = self.dim_stats(runs)
     shape = (x.shape[0],) + (1,) * (x.ndim - 2) + (x.shape[-1],)
     z = (x - mean.reshape(shape)) / np.sqrt(var.reshape(shape) + self.eps)
     return np.clip(z, -self.clip, self.clip)
+
+  def dim_stats(self, runs=None):
+    """Each dim's mean and variance [R, D] (or of the runs `runs`)."""
+    if runs is None:
+      return self.mean, self.var
+    return self.mean[runs], self.var[runs]
 
   def state_dict(self):
     return {'mean': self.mean.copy(), 'var': self.var.copy(),
@@ -57,7 +61,7 @@ class RunningNormalizer:
     self.count = np.asarray(state['count'], dtype=np.float64)
 
 
-class FeatureNormalizer:
+class FeatureNormalizer(RunningNormalizer):
   """Per-run running statistics per feature, shared by that feature's dims.
 
   A modular policy's normaliser (`agents.modular.links`): every link's
@@ -103,20 +107,10 @@ class FeatureNormalizer:
     self.var = np.where(keep, m2 / total, self.var)
     self.count = np.where(keep, total, self.count)
 
-  def normalize(self, x, runs=None):
-    """Normalises x [R, ..., D] with each run's statistics (or x [U, ...,
-    D] with those of the runs `runs` [U])."""
-    mean, var = self.mean, self.var
-    if runs is not None:
-      mean, var = mean[runs], var[runs]
-    mean, var = mean[:, self.dim_feature], var[:, self.dim_feature]
-    shape = (x.shape[0],) + (1,) * (x.ndim - 2) + (x.shape[-1],)
-    z = (x - mean.reshape(shape)) / np.sqrt(var.reshape(shape) + self.eps)
-    return np.clip(z, -self.clip, self.clip)
-
-  def state_dict(self):
-    return {'mean': self.mean.copy(), 'var': self.var.copy(),
-            'count': self.count.copy()}
+  def dim_stats(self, runs=None):
+    """Each dim's mean and variance [R, D]: its feature's."""
+    mean, var = super().dim_stats(runs)
+    return mean[:, self.dim_feature], var[:, self.dim_feature]
 
   def load_state_dict(self, state):
     for key in ('mean', 'var', 'count'):

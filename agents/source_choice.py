@@ -76,6 +76,15 @@ def rollout_returns(rewards, terminated, truncated, gamma):
   return returns
 
 
+def select_on_returns(sources, rollout, gamma):
+  """Eq. (10) per run on a first rollout's states, against its discounted
+  returns (`rollout_returns`: the untrained critic's stand-in):
+  (selected [R], distances [N, R]), as `select`."""
+  returns = rollout_returns(rollout.rewards, rollout.terminated,
+                            rollout.truncated, gamma)
+  return select(sources, per_run(rollout.raw_obs), per_run(returns))
+
+
 def per_run(x):
   """[T, R, B, ...] -> [R, T * B, ...]: a rollout's steps as each run's
   sequence, in APGT's archive layout."""

@@ -152,12 +152,8 @@ class Finetune(source_choice.SelectedSourceState, PPO):
       if self.rollout_step < self.config.rollout_length:
         return None
       rollout = self.rollout()
-      returns = source_choice.rollout_returns(
-          rollout.rewards, rollout.terminated, rollout.truncated,
-          self.config.gamma)
-      selected, distances = source_choice.select(
-          self.sources, source_choice.per_run(rollout.raw_obs),
-          source_choice.per_run(returns))
+      selected, distances = source_choice.select_on_returns(
+          self.sources, rollout, self.config.gamma)
       metrics = super().update()  # Overwritten below: see the docstring.
       self._transplant(selected)
       # Adam's moments belong to the fresh networks' gradients.

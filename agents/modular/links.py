@@ -17,6 +17,7 @@ network's weights, do not depend on the link count: a 6-link arm sees no
 dim that pretraining on 2- to 4-link arms never normalised.
 """
 
+import functools
 import re
 
 import numpy as np
@@ -104,6 +105,10 @@ class LinkLayout:
       self.dim_feature[self.link_index[:, f]] = f
     self.dim_feature[self.global_index] = (
         len(self.link_features) + np.arange(len(self.global_names)))
+    # The indices as tensors once, not on every forward.
+    self._link_index = torch.as_tensor(self.link_index)
+    self._global_index = torch.as_tensor(self.global_index)
+    self._action_link = torch.as_tensor(self.action_link)
 
   @property
   def token_dim(self) -> int:
@@ -112,8 +117,8 @@ class LinkLayout:
 
   def tokens(self, z: torch.Tensor) -> torch.Tensor:
     """Normalised observations [R, B, D] -> link tokens [R, B, N, F]."""
-    own = z[..., torch.as_tensor(self.link_index)]            # [R, B, N, Fl]
-    shared = z[..., torch.as_tensor(self.global_index)]       # [R, B, G]
+    own = z[..., self._link_index]                            # [R, B, N, Fl]
+    shared = z[..., self._global_index]                       # [R, B, G]
     shared = shared.unsqueeze(-2).expand(*own.shape[:-1], shared.shape[-1])
     return torch.cat([own, shared], -1)
 
@@ -126,7 +131,7 @@ class LinkLayout:
     """
     if role == 'critic':
       return per_link.mean(-2)
-    out = per_link[..., torch.as_tensor(self.action_link), :]  # [R, B, A, H]
+    out = per_link[..., self._action_link, :]                  # [R, B, A, H]
     return out.transpose(-1, -2).reshape(*out.shape[:-2], -1)
 
 
@@ -139,6 +144,7 @@ def check_same_features(a: LinkLayout, b: LinkLayout) -> None:
                      f'{", ".join(b.feature_names)}).')
 
 
+@functools.cache
 def position_codes(num_links: int, dim: int) -> torch.Tensor:
   """Fixed sinusoidal codes of each link's place [N, dim] (Vaswani et al.):
   half of them code its index from the base, half from the tip.

@@ -28,7 +28,7 @@ import torch
 
 import hetero_suite
 from agents import architectures
-
+from agents import checkpoint
 from agents import core
 from agents.modular import links
 from agents.normalizer import FeatureNormalizer
@@ -201,17 +201,8 @@ def load_model(path) -> Dict:
     ValueError: naming the file if it is missing, corrupt, or not a
       pretrained modular model.
   """
-  try:
-    payload = torch.load(path, map_location='cpu', weights_only=True)
-  except FileNotFoundError:
-    raise ValueError(f'Pretrained model {path!r} does not exist.') from None
-  except Exception as err:  # pylint: disable=broad-except
-    raise ValueError(f'Pretrained model {path!r} is corrupt or not a '
-                     f'tensor-only file: {type(err).__name__}.') from None
-  if not isinstance(payload, dict) or payload.get('format') != FORMAT:
-    raise ValueError(f'{path!r} is not a pretrained modular model (format '
-                     f'{FORMAT}).')
-  return payload
+  return checkpoint.load(path, FORMAT, 'Pretrained model',
+                         'a pretrained modular model')
 
 
 def load_into(agent, payload, path='the pretrained model'):

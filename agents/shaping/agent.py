@@ -101,12 +101,8 @@ class Shaping(source_choice.SelectedSourceState, PPO):
 
   def _choose(self, rollout):
     """Eq. (10) on the first rollout's states against its returns."""
-    returns = source_choice.rollout_returns(
-        rollout.rewards, rollout.terminated, rollout.truncated,
-        self.config.gamma)
-    selected, _ = source_choice.select(
-        self.sources, source_choice.per_run(rollout.raw_obs),
-        source_choice.per_run(returns))
+    selected, _ = source_choice.select_on_returns(self.sources, rollout,
+                                                  self.config.gamma)
     self.selected = np.where(self.selected < 0, selected, self.selected)
 
   def advantages(self, rollout):

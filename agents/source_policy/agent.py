@@ -108,11 +108,8 @@ class SourcePolicy(source_choice.SelectedSourceState, PPO):
       if self.rollout_step < cfg.rollout_length:
         return None
       rollout = self.rollout()
-      returns = source_choice.rollout_returns(
-          rollout.rewards, rollout.terminated, rollout.truncated, cfg.gamma)
-      selected, distances = source_choice.select(
-          self.sources, source_choice.per_run(rollout.raw_obs),
-          source_choice.per_run(returns))
+      selected, distances = source_choice.select_on_returns(
+          self.sources, rollout, cfg.gamma)
       self._transplant(selected)
       metrics = {f'selection/distance/{s.source_id}': d
                  for s, d in zip(self.sources, distances, strict=True)}
