@@ -48,7 +48,16 @@ def load_records(workdir):
 
 def phase_means(x):
   """Means over runs and episodes in five equal phases of training: [5]."""
-  return [float(np.mean(p)) for p in np.array_split(x, NUM_PHASES, axis=1)]
+  return [float(np.mean(p)) if p.size else float('nan')
+          for p in np.array_split(x, NUM_PHASES, axis=1)]
+
+
+def run_phase_means(x):
+  """Each run's mean in each of the five phases: [runs, 5]; NaN in a phase
+  with no episodes (a budget under five episodes), without numpy's
+  empty-slice warnings."""
+  return np.stack([p.mean(1) if p.shape[1] else np.full(len(p), np.nan)
+                   for p in np.array_split(x, NUM_PHASES, axis=1)], 1)
 
 
 def selection_counts(records, num_sources, episodes, bins):
@@ -114,7 +123,8 @@ def build_results(groups, time_limit=None, protocol=None,
   `agents.loop.train`)."""
   results = []
   for (target, method), g in sorted(groups.items()):
-    final = np.array_split(g['success'], NUM_PHASES, axis=1)[-1].mean(1)
+    per_run = run_phase_means(g['success'])
+    final = per_run[:, -1]
     entry = {
         'target': target,
         'method': method,
@@ -131,10 +141,7 @@ def build_results(groups, time_limit=None, protocol=None,
         'phases': {'reward': phase_means(g['returns']),
                    'success': phase_means(g['success']),
                    # Each run's mean success in each phase, [runs][5].
-                   'success_per_run': np.stack([
-                       p.mean(1) for p in np.array_split(
-                           g['success'], NUM_PHASES, axis=1)], 1
-                   ).round(6).tolist()},
+                   'success_per_run': per_run.round(6).tolist()},
         'final_success': {
             'iqm': stats.iqm(final),
             'ci95': list(stats.stratified_bootstrap_ci(final)),

@@ -6,7 +6,9 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 
+import numpy as np
 import pytest
 
 import baselines
@@ -171,3 +173,20 @@ def test_the_reference_listing_says_what_each_short_name_means():
       f'paper protocol, {entries} entries')
   assert lines['ref:ladder'].endswith(
       'beside a gae-protocol workdir it means ref:ladder_gae')
+
+
+def test_a_budget_under_five_episodes_leaves_empty_phases_nan_and_quiet():
+  success = np.array([[1, 0, 1], [0, 0, 1]])  # 2 runs x 3 episodes
+  with warnings.catch_warnings():
+    warnings.simplefilter('error')  # numpy's empty-slice warning fails
+    per_run = results.run_phase_means(success)
+    means = results.phase_means(success)
+  # array_split of 3 episodes into 5 phases: [1, 1, 1, 0, 0] episodes.
+  np.testing.assert_array_equal(per_run[:, :3], [[1, 0, 1], [0, 0, 1]])
+  assert np.isnan(per_run[:, 3:]).all()
+  assert means[:3] == [0.5, 0.0, 1.0] and np.isnan(means[3:]).all()
+  # With every phase filled it is the plain mean of each slice.
+  full = np.arange(20).reshape(2, 10) % 3
+  np.testing.assert_array_equal(
+      results.run_phase_means(full),
+      np.stack([p.mean(1) for p in np.array_split(full, 5, axis=1)], 1))
