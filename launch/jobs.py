@@ -23,6 +23,7 @@ import agents
 import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
+from agents.sources import file_sha256
 from launch import machine as machine_lib
 from launch import methods as methods_lib
 
@@ -85,6 +86,15 @@ def make_agent(job, config, info):
     raise ValueError(f'Agent {method.agent!r} takes no options, but '
                      f'config.{method.options_key} sets {sorted(options)}.')
   return factory(info, tuple(job.seeds), dict(config['ppo']), **kwargs)
+
+
+def _pretrained_record(agent):
+  """{'pretrained_sha256': {file name: SHA-256}} of the pretrained model
+  `agent` read, or {} for an agent that read none."""
+  path = getattr(agent, 'pretrained_path', None)
+  if not path:
+    return {}
+  return {'pretrained_sha256': {os.path.basename(path): file_sha256(path)}}
 
 
 def _checkpoint_bytes(agent):
@@ -180,6 +190,9 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'sources': source_ids,
       'source_sha256': {s: h for s, h in (
           config.get('source_sha256') or {}).items() if s in read},
+      # A pretrained network the agent started from (the modular family's
+      # `pretrained_path`), by file name and SHA-256; absent for the others.
+      **_pretrained_record(agent),
       'command': config.get('command'),
       'commit': code_version(),
       # What its bits depend on beyond code, config and seeds (the CPU's

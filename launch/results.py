@@ -169,6 +169,11 @@ def build_results(groups, time_limit=None, protocol=None,
             (k, v) for r in g['records']
             for k, v in (r.get('source_sha256') or {}).items())),
     }
+    pretrained = dict(sorted(
+        (k, v) for r in g['records']
+        for k, v in (r.get('pretrained_sha256') or {}).items()))
+    if pretrained:  # The modular family's pretrained network, by SHA-256.
+      entry['pretrained_sha256'] = pretrained
     results.append(entry)
   return results
 

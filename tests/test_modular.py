@@ -394,6 +394,11 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
   assert set(rows) == {'ppo', 'modular_finetune_smp', 'shaping'}
   assert rows['ppo']['source_sha256'] == {}
   assert len(rows['modular_finetune_smp']['source_sha256']) == 8
+  # The pretrained network it started from, by SHA-256, as models.json has it.
+  index = pretrain.read_index(pretrain.default_directory())
+  assert rows['modular_finetune_smp']['pretrained_sha256'] == {
+      'ladder_smp.pt': index['ladder_smp.pt']['sha256']}
+  assert 'pretrained_sha256' not in rows['ppo']
   with open(workdir / 'config.json') as f:
     assert json.load(f)['ppo']['architecture'] == architecture
 
