@@ -60,7 +60,7 @@ _METHOD_ORDER = ('apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1', 'ptf',
                  'modular_finetune_smp', 'modular_finetune_transformer')
 _PALETTE = ('#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b',
             '#e377c2', '#7f7f7f', '#bcbd22', '#17becf', '#393b79', '#637939',
-            '#a55194', '#636363', '#7b4173', '#3182bd',
+            '#a55194', '#636363', '#7b4173', '#01665e',
             # Any other method's, by a stable hash of its name.
             '#e6550d', '#31a354', '#756bb1', '#636363', '#fd8d3c',
             '#74c476', '#9e9ac8', '#d6616b')

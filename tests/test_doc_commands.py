@@ -167,7 +167,10 @@ def ran(tmp_path_factory):
   and whether the shipped files were left as they were."""
   before = _shipped_hash()
   base = tmp_path_factory.mktemp('user')
-  files = [p for p in FILES if sh_blocks(p)]
+  # The file with the most commands first, so that the two workers end
+  # together (docs/results.md alone is about half of the commands).
+  files = sorted((p for p in FILES if sh_blocks(p)), key=lambda p: -sum(
+      b.count('python -m') + 4 * b.count('for ') for b in sh_blocks(p)))
   with concurrent.futures.ThreadPoolExecutor(2) as pool:
     futures = {p: pool.submit(_run_file, p, str(base / _rel(p).replace(
         os.sep, '_'))) for p in files}

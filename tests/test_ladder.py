@@ -44,10 +44,13 @@ def test_ladder_sources_are_recorded():
 ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                'ptf', 'finetune', 'kickstart', 'source_policy', 'distill',
                'shaping')
-# The ladder's also hold the modular family's scored there so far.
-LADDER_METHODS = ALL_METHODS + ('ppo_smp', 'modular_zeroshot_smp',
-                                'modular_zeroshot_transformer',
-                                'modular_finetune_smp')
+# The paper tier's also hold the modular family's scored there so far; the
+# ladder's all six of it.
+PAPER_METHODS = ALL_METHODS + ('ppo_smp', 'modular_zeroshot_smp',
+                               'modular_zeroshot_transformer',
+                               'modular_finetune_smp')
+LADDER_METHODS = PAPER_METHODS + ('ppo_transformer',
+                                  'modular_finetune_transformer')
 
 
 def _default_set_sha256():
@@ -88,7 +91,7 @@ def test_ladder_reference_scores_hold_the_hard_property():
 
 def test_reference_scores_of_both_protocols_are_complete():
   for sub, protocol, methods in (('', 'gae', ALL_METHODS[:6]),
-                                 ('paper_protocol', 'paper', ALL_METHODS)):
+                                 ('paper_protocol', 'paper', PAPER_METHODS)):
     for name in ('reacher3', 'reacher4', 'insert3', 'insert4'):
       with open(os.path.join(baselines.SCORES_DIR, sub,
                              name + '.json')) as f:
