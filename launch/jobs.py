@@ -23,7 +23,6 @@ import agents
 import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
-from agents.sources import file_sha256
 from launch import machine as machine_lib
 from launch import methods as methods_lib
 
@@ -90,11 +89,12 @@ def make_agent(job, config, info):
 
 def _pretrained_record(agent):
   """{'pretrained_sha256': {file name: SHA-256}} of the pretrained model
-  `agent` read, or {} for an agent that read none."""
+  `agent` read (hashed when it read it), or {} for an agent that read none."""
   path = getattr(agent, 'pretrained_path', None)
   if not path:
     return {}
-  return {'pretrained_sha256': {os.path.basename(path): file_sha256(path)}}
+  return {'pretrained_sha256': {os.path.basename(path):
+                                agent.pretrained_sha256}}
 
 
 def _checkpoint_bytes(agent):

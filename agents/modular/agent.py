@@ -85,6 +85,8 @@ class ModularFinetune(PPO):
                                         agent=type(self).__name__)
       path = pretrain.find_pretrained(architecture, models)
     self.pretrained_path = path
+    # Hashed as it is read, for the run's record (launch/jobs.py).
+    self.pretrained_sha256 = sources_lib.file_sha256(path)
     self.pretrained = pretrain.load_model(path)
     pretrain.load_into(self, self.pretrained, path)
 
