@@ -2,13 +2,14 @@
 is not the repository, as a user with the package installed would run it.
 
 Each file's ```sh blocks run in order, as one bash script (`set -e`), in a
-scratch folder of their own; the file's Python module blocks
-(`\"\"\"my_agent.py: ...`, tests/test_readme.py) of every page are written
-there first, as the reader who follows the page's link writes them. The commands run as written, with
-the same flags; the only change is a small budget appended to each command
-that trains (`TINY`, the last flag wins), so that the 60-odd commands take
-minutes, not days. Everything else is real: MuJoCo, the shipped configs,
-sources and pretrained models by their docs' names, Ray's own `ray start`.
+scratch folder of their own; the Python module blocks of every page
+(`\"\"\"my_agent.py: ...`, tests/test_readme.py) are written there first,
+as the reader who follows a page's link writes them. The commands run as
+written, with the same flags; the only change is a small budget appended
+to each command that trains (`TINY`, the last flag wins), so that the
+60-odd commands take minutes, not days. Everything else is real: MuJoCo,
+the shipped configs, sources and pretrained models by their docs' names,
+Ray's own `ray start`.
 
 Two kinds of command do not run here, and are checked instead:
 - `pip install ...`: the test runs in the environment that line installs
