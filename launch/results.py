@@ -165,17 +165,20 @@ def build_results(groups, time_limit=None, protocol=None,
             for r in g['records']})],
         # The source models its jobs read (by SHA-256; none for PPO): what
         # a transfer method's numbers came from.
-        'source_sha256': dict(sorted(
-            (k, v) for r in g['records']
-            for k, v in (r.get('source_sha256') or {}).items())),
+        'source_sha256': _file_hashes(g['records'], 'source_sha256'),
     }
-    pretrained = dict(sorted(
-        (k, v) for r in g['records']
-        for k, v in (r.get('pretrained_sha256') or {}).items()))
+    pretrained = _file_hashes(g['records'], 'pretrained_sha256')
     if pretrained:  # The modular family's pretrained network, by SHA-256.
       entry['pretrained_sha256'] = pretrained
     results.append(entry)
   return results
+
+
+def _file_hashes(records, key):
+  """The {file: SHA-256} maps under `key` of all `records`, merged and
+  sorted by file."""
+  return dict(sorted((k, v) for r in records
+                     for k, v in (r.get(key) or {}).items()))
 
 
 def entry_seeds(entry):
