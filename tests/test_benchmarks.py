@@ -22,3 +22,22 @@ def test_profile_prints_every_part_and_its_limit():
                'launcher', '- report', 'Python start-up', '| total |',
                'bare `mj_step` loop', 'of which matmuls', 'peak memory'):
     assert part in out, part
+
+
+def test_attention_forms_agree_and_are_printed():
+  from benchmarks import attention  # pylint: disable=import-outside-toplevel
+  import torch  # pylint: disable=import-outside-toplevel
+  qkv = torch.randn(2, 3, 5, 3, 2, 4, generator=torch.Generator().manual_seed(
+      1), requires_grad=True)
+  _, ref_out, ref_grad = attention.run_form(attention.sdpa, qkv)
+  for form in (attention.matmul, attention.broadcast):
+    _, out, grad = attention.run_form(form, qkv)
+    assert torch.allclose(out, ref_out, atol=1e-5)
+    assert torch.allclose(grad, ref_grad, atol=1e-5)
+  proc = subprocess.run(
+      [sys.executable, '-m', 'benchmarks.attention', '--runs=2',
+       '--states=4', '--repeats=1'],
+      capture_output=True, text=True, cwd=ROOT, check=False)
+  assert proc.returncode == 0, proc.stderr[-3000:]
+  for name in ('sdpa', 'matmul', 'broadcast'):
+    assert f'  {name}' in proc.stdout and 'x sdpa' in proc.stdout, name

@@ -48,9 +48,9 @@ ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
 # ladder's all six of it.
 PAPER_METHODS = ALL_METHODS + ('ppo_smp', 'modular_zeroshot_smp',
                                'modular_zeroshot_transformer',
-                               'modular_finetune_smp')
-LADDER_METHODS = PAPER_METHODS + ('ppo_transformer',
-                                  'modular_finetune_transformer')
+                               'modular_finetune_smp', 'ppo_transformer',
+                               'modular_finetune_transformer')
+LADDER_METHODS = PAPER_METHODS
 
 
 def _default_set_sha256():
