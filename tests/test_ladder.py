@@ -44,13 +44,12 @@ def test_ladder_sources_are_recorded():
 ALL_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                'ptf', 'finetune', 'kickstart', 'source_policy', 'distill',
                'shaping')
-# The paper tier's also hold the modular family's scored there so far; the
-# ladder's all six of it.
-PAPER_METHODS = ALL_METHODS + ('ppo_smp', 'modular_zeroshot_smp',
-                               'modular_zeroshot_transformer',
-                               'modular_finetune_smp', 'ppo_transformer',
-                               'modular_finetune_transformer')
-LADDER_METHODS = PAPER_METHODS
+# Both tiers' references also hold all six of the modular family.
+TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
+                              'modular_zeroshot_smp',
+                              'modular_zeroshot_transformer',
+                              'modular_finetune_smp',
+                              'modular_finetune_transformer')
 
 
 def _default_set_sha256():
@@ -79,19 +78,19 @@ def test_ladder_reference_scores_hold_the_hard_property():
   rows = {(r['target'], r['method']): r for r in report['results']}
   targets = ladder.get_config().targets.split(',')
   for target in targets:
-    for method in LADDER_METHODS:
+    for method in TIER_METHODS:
       row = rows[(target, method)]
       assert row['num_seeds'] == 20 and row['episodes'] == 600
       assert row['protocol'] == 'paper' and row['commits']
     # Hard: PPO alone ends at most half-way at the ladder's budget.
     assert rows[(target, 'ppo')]['final_success']['iqm'] <= 0.5
-  assert len(rows) == 4 * len(LADDER_METHODS)
+  assert len(rows) == 4 * len(TIER_METHODS)
   _check_sources(report['results'])
 
 
 def test_reference_scores_of_both_protocols_are_complete():
   for sub, protocol, methods in (('', 'gae', ALL_METHODS[:6]),
-                                 ('paper_protocol', 'paper', PAPER_METHODS)):
+                                 ('paper_protocol', 'paper', TIER_METHODS)):
     for name in ('reacher3', 'reacher4', 'insert3', 'insert4'):
       with open(os.path.join(baselines.SCORES_DIR, sub,
                              name + '.json')) as f:
