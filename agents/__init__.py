@@ -14,7 +14,8 @@ no learning), `distill` (a fixed-weight distillation from a source) and
 `shaping` (potential-based reward shaping by a source's critic); and the
 modular family (`agents.modular`): `modular_finetune` and
 `modular_zeroshot`, a network over the arm's links pretrained on the
-sources (method names `modular_finetune_smp` etc. pick the architecture),
+sources, and `modular_critic`, a fresh actor over its critic and normaliser
+(method names `modular_finetune_smp` etc. pick the architecture),
 while `ppo_smp` and `ppo_transformer` are PPO with that architecture.
 
 Importing `agents` sets torch to one intra-op thread: these small batched
@@ -63,6 +64,7 @@ from agents.finetune import Finetune  # noqa: E402
 from agents.finetune import FinetuneOptions  # noqa: E402
 from agents.kickstart import Kickstart  # noqa: E402
 from agents.kickstart import KickstartOptions  # noqa: E402
+from agents.modular.agent import ModularCritic  # noqa: E402
 from agents.modular.agent import ModularFinetune  # noqa: E402
 from agents.modular.agent import ModularOptions  # noqa: E402
 from agents.modular.agent import ModularZeroShot  # noqa: E402
@@ -127,6 +129,13 @@ def _modular_finetune_factory(task, seeds, config=None, sources=(),
   return ModularFinetune(task, seeds, config, sources, options, architecture)
 
 
+def _modular_critic_factory(task, seeds, config=None, sources=(),
+                            options=None, architecture='smp'):
+  """Registry entry: a fresh actor over the pretrained critic and
+  normaliser."""
+  return ModularCritic(task, seeds, config, sources, options, architecture)
+
+
 def _modular_zeroshot_factory(task, seeds, config=None, sources=(),
                               options=None, architecture='smp'):
   """Registry entry: the pretrained modular network, zero-shot."""
@@ -142,6 +151,7 @@ register('source_policy', _source_policy_factory)
 register('distill', _distill_factory)
 register('shaping', _shaping_factory)
 register('modular_finetune', _modular_finetune_factory)
+register('modular_critic', _modular_critic_factory)
 register('modular_zeroshot', _modular_zeroshot_factory)
 
 __all__ = ['APGT', 'APGTOptions', 'Agent', 'Distill', 'DistillOptions',

@@ -7,7 +7,10 @@ through the same loop, R runs at once with per-run weights:
 - `smp`: SMP's shared modular policy over the arm's links
   (`agents.modular.smp`);
 - `transformer`: a small transformer over the link tokens
-  (`agents.modular.transformer`).
+  (`agents.modular.transformer`);
+- the controls `mlp_featnorm`, `mlp_sharedstd` and
+  `mlp_featnorm_sharedstd` (`MLPControl`): the MLP with the modular
+  networks' per-feature normaliser, shared log std, or both.
 
 The modular two read the links from the task's state names
 (`agents.modular.links`), so one set of weights runs on any N-link arm;
@@ -55,6 +58,34 @@ class MLP:
     return RunningNormalizer(num_seeds, task.obs_dim)
 
 
+class MLPControl(MLP):
+  """Table II's MLP with one or both of the modular networks' two other
+  choices: the control rows that tell the network's gain from theirs.
+
+  - `mlp_featnorm`: the per-feature normaliser pooled across links
+    (`FeatureNormalizer`, as `smp` and `transformer` have) in place of the
+    per-dim one;
+  - `mlp_sharedstd`: one log std shared by all action dims in place of
+    one per dim;
+  - `mlp_featnorm_sharedstd`: both.
+
+  The MLP itself (its sizes, its whole-body input, its initialisation) is
+  Table II's: only the named choice differs from `mlp`.
+  """
+
+  def __init__(self, name, feature_norm, shared_std):
+    self.name = name
+    self.feature_norm = feature_norm
+    self.shared_log_std = shared_std
+
+  def normalizer(self, num_seeds, task):
+    if not self.feature_norm:
+      return super().normalizer(num_seeds, task)
+    layout = links.LinkLayout(task)
+    return FeatureNormalizer(num_seeds, layout.dim_feature,
+                             len(layout.feature_names))
+
+
 class Modular:
   """A network over the arm's links (`cls`: `SMP` or `Transformer`)."""
 
@@ -89,8 +120,15 @@ class Modular:
                              len(layout.feature_names))
 
 
-ARCHITECTURES = {'mlp': MLP(), 'smp': Modular('smp', SMP),
-                 'transformer': Modular('transformer', Transformer)}
+ARCHITECTURES = {
+    'mlp': MLP(), 'smp': Modular('smp', SMP),
+    'transformer': Modular('transformer', Transformer),
+    # The controls: the MLP with the modular networks' normaliser, std, both.
+    'mlp_featnorm': MLPControl('mlp_featnorm', True, False),
+    'mlp_sharedstd': MLPControl('mlp_sharedstd', False, True),
+    'mlp_featnorm_sharedstd': MLPControl('mlp_featnorm_sharedstd', True,
+                                         True),
+}
 
 
 def check_name(name) -> None:

@@ -40,6 +40,9 @@ def parse_task(task_id: str) -> Tuple[str, str]:
 # sweeps' job times: PTF's option learning and source policies make it about
 # 1.7x PPO; APGT's source critics about 1.1x.
 _AGENT_COST = {'ptf': 1.7, 'apgt': 1.1}
+# And of the modular networks against the MLP, from the same job times:
+# about 7x for SMP and 12x for the transformer on the paper tier.
+_NETWORK_COST = {'smp': 7.0, 'transformer': 12.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,10 +71,11 @@ class Job:
     the order of the jobs depends on it, never a result.
     """
     domain, n_links = hetero_suite.parse_domain(self.target.split('/')[0])
-    agent = methods_lib.parse(self.method).agent
+    method = methods_lib.parse(self.method)
     return (len(self.seeds) * (1 + 0.25 * n_links)
             * (1.5 if domain == 'insert' else 1.0)
-            * _AGENT_COST.get(agent, 1.0))
+            * _AGENT_COST.get(method.agent, 1.0)
+            * _NETWORK_COST.get(method.network, 1.0))
 
   @property
   def key(self) -> str:
@@ -190,7 +194,16 @@ def build(config) -> Experiment:
   sources = tuple(_split(c.sources))
   for task_id in sources:
     parse_task(task_id)
-  methods = tuple(methods_lib.parse(m) for m in _split(c.methods))
+  # Each name carries its network: the sweep's ppo.architecture for a
+  # method that names none (`apgt_a0.5` on smp is `apgt_a0.5@smp`).
+  methods = tuple(methods_lib.parse(m, c.ppo.architecture)
+                  for m in _split(c.methods))
+  seen = {}
+  for given, method in zip(_split(c.methods), methods, strict=True):
+    if method.name in seen:
+      raise ValueError(f'methods names {method.name} twice ({seen[method.name]}'
+                       f' and {given}); give each method once.')
+    seen[method.name] = given
   if not methods:
     raise ValueError(f'methods is empty; valid: '
                      f'{", ".join(methods_lib.PAPER_METHODS)}.')

@@ -84,7 +84,11 @@ def make_agent(job, config, info):
   elif options:
     raise ValueError(f'Agent {method.agent!r} takes no options, but '
                      f'config.{method.options_key} sets {sorted(options)}.')
-  return factory(info, tuple(job.seeds), dict(config['ppo']), **kwargs)
+  ppo = dict(config['ppo'])
+  # The network is the method's, as its name says (`apgt_a0.5@smp`): the
+  # sweep's `ppo.architecture` named it when the name was resolved.
+  ppo['architecture'] = method.network
+  return factory(info, tuple(job.seeds), ppo, **kwargs)
 
 
 def _pretrained_record(agent):

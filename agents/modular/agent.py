@@ -7,6 +7,13 @@ or fine-tuned by PPO.
   per-feature normaliser's statistics, which then run on at their
   pretraining count, as finetune's do at the source's), at the tier's
   budget.
+- `ModularCritic` (`modular_critic_smp`, `modular_critic_transformer`):
+  PPO whose actor and log std start afresh (PPO's own initialisation for
+  the run's seed) over the pretrained critic and normaliser. Chosen on one
+  target: the reacher4/g diagnostic
+  (`baselines/diagnostics/paper/modular_finetune_parts/`) found that the
+  distilled policy costs `modular_finetune_smp` its start while the
+  distilled critic costs nothing and the distilled normaliser is needed.
 - `ModularZeroShot` (`modular_zeroshot_smp`, ...): the pretrained network
   acting with its mean, clipped to [-1, 1], learning nothing: a floor, as
   `source_policy` is for the fixed-size sources.
@@ -57,7 +64,9 @@ def _config(config, architecture):
 
 
 class ModularFinetune(PPO):
-  """PPO from a pretrained modular network."""
+  """PPO from a pretrained modular network (the parts `PARTS` of it)."""
+
+  PARTS = pretrain.PARTS
 
   def __init__(self, task, seeds, config=None, sources=(), options=None,
                architecture='smp'):
@@ -88,7 +97,14 @@ class ModularFinetune(PPO):
     # Hashed as it is read, for the run's record (launch/jobs.py).
     self.pretrained_sha256 = sources_lib.file_sha256(path)
     self.pretrained = pretrain.load_model(path)
-    pretrain.load_into(self, self.pretrained, path)
+    pretrain.load_into(self, self.pretrained, path, self.PARTS)
+
+
+class ModularCritic(ModularFinetune):
+  """PPO with a fresh actor and log std over the pretrained critic and
+  normaliser."""
+
+  PARTS = ('critic', 'obs_norm')
 
 
 class ModularZeroShot(ModularFinetune):

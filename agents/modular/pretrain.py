@@ -205,9 +205,13 @@ def load_model(path) -> Dict:
                          'a pretrained modular model')
 
 
-def load_into(agent, payload, path='the pretrained model'):
+PARTS = ('actor', 'log_std', 'critic', 'obs_norm')
+
+
+def load_into(agent, payload, path='the pretrained model', parts=PARTS):
   """Every run of a PPO `agent` with a modular architecture starts from the
-  pretrained model: networks, shared log std and normaliser statistics.
+  pretrained model: networks, shared log std and normaliser statistics
+  (those of `parts`; the others keep the agent's own initialisation).
 
   Raises:
     ValueError: one line, if the model's architecture, network sizes or
@@ -233,19 +237,26 @@ def load_into(agent, payload, path='the pretrained model'):
   def tiled(state):
     return {k: v.expand(runs, *v.shape[1:]).clone() for k, v in state.items()}
 
+  unknown = [p for p in parts if p not in PARTS]
+  if unknown:
+    raise ValueError(f'Unknown parts {unknown} of a pretrained model; valid: '
+                     f'{", ".join(PARTS)}.')
   state = payload['state']
   try:
-    agent.actor.load_state_dict(tiled(state['actor']))
-    agent.critic.load_state_dict(tiled(state['critic']))
+    for part in ('actor', 'critic'):
+      if part in parts:
+        getattr(agent, part).load_state_dict(tiled(state[part]))
   except RuntimeError as err:  # Another size of network.
     first = str(err).strip().splitlines()[-1].strip()
     raise ValueError(f'{path} does not fit the agent\'s networks: '
                      f'{first}') from None
-  with torch.no_grad():
-    agent.log_std.fill_(float(payload['log_std']))
-  agent.obs_norm.load_state_dict(
-      {k: np.repeat(v.numpy(), runs, 0)
-       for k, v in state['obs_norm'].items()})
+  if 'log_std' in parts:
+    with torch.no_grad():
+      agent.log_std.fill_(float(payload['log_std']))
+  if 'obs_norm' in parts:
+    agent.obs_norm.load_state_dict(
+        {k: np.repeat(v.numpy(), runs, 0)
+         for k, v in state['obs_norm'].items()})
 
 
 def default_directory():
