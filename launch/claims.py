@@ -9,7 +9,9 @@ reacher4 (Table III), of insert3 and insert4 (Table IV), or of all four:
 each table whose four targets the inputs hold with PPO is judged, and the
 report names a table left out. Each claim compares a method with PPO on
 one of the paper's tables (III: the four reacher tasks; IV: the four
-insert tasks) in one phase, the paper's way: success averaged over the
+insert tasks) in one phase (the transfer claim also on SMP, where the
+inputs hold its rows: `apgt_a0.25@smp` against `ppo_smp`, with the
+paper's MLP difference as the claimed one), the paper's way: success averaged over the
 table's four tasks, each task's value the mean over its runs. The 95%
 interval of the difference is a stratified bootstrap
 (`stats.stratified_mean_diff`): paired by default (every resample draws
@@ -41,6 +43,7 @@ import numpy as np
 import baselines
 from hetero_suite import atomic
 from launch import effects
+from launch import names
 from launch import results as results_lib
 from launch import shipped
 
@@ -57,6 +60,15 @@ CLAIMS = (
     ('PTF is worse than PPO', ('ptf',), -1, ('end',)),
 )
 SELECTION_METHOD = 'apgt_a0.5'
+# The paper's transfer claim judged on a stronger learner as well: the
+# methods on a network over the links against PPO on that network
+# (`apgt_a0.25@smp` against `ppo_smp`), the paper's own difference from
+# PPO beside it. Judged where the inputs hold those rows.
+NETWORK_CLAIMS = (
+    ('on smp: alpha 0.25 and 0.5 beat PPO on smp', ('apgt_a0.25',
+                                                   'apgt_a0.5'), +1,
+     ('40%', 'end'), 'smp'),
+)
 
 
 NOT_CLAIMED = "not claimed: the paper's table shows no such difference"
@@ -121,23 +133,32 @@ def judge(results, paired=True):
   rows = []
   tables = baselines.paper_tables()
   present, _ = tables_present(results)
-  for claim, methods, sign, phases in CLAIMS:
+  claims = [c + (names.DEFAULT_NETWORK,) for c in CLAIMS] + list(
+      NETWORK_CLAIMS)
+  for claim, methods, sign, phases, network in claims:
+    reference = names.with_network('ppo', network)
     for table, targets in present.items():
       # A claim about methods the inputs do not hold on this table is not
       # judged (a study of PPO and PTF alone, say); one held on only some
       # of its targets is an error (`effects._per_run`).
       held = {r['method'] for r in results if r['target'] in targets}
+      if reference not in held:
+        continue
       paper_ppo = np.asarray(tables[table]['rows']['ppo']['success'])
       for phase in phases:
         k = PHASES[phase]
-        for method in [m for m in methods if m in held]:
+        for base in methods:
+          method = names.with_network(base, network)
+          if method not in held:
+            continue
           diff, lo, hi = effects.difference(results, method, targets, k,
-                                            paired)
-          paper = round(float(tables[table]['rows'][method]['success'][k]
+                                            paired, reference)
+          paper = round(float(tables[table]['rows'][base]['success'][k]
                               - paper_ppo[k]), 4)
           verdict = claim_verdict(sign, paper, lo, hi)
           rows.append({'claim': claim, 'table': table, 'phase': phase,
-                       'method': method, 'paper': paper,
+                       'method': method, 'reference': reference,
+                       'paper': paper,
                        'difference': diff, 'ci95': [lo, hi],
                        'verdict': verdict})
   return rows

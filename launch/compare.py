@@ -14,6 +14,7 @@ import shlex
 import numpy as np
 
 import baselines
+from launch import names
 from launch import results as results_lib
 from launch import stats
 
@@ -53,14 +54,26 @@ def like_for_like(command, workdir, methods=(), num_seeds=None):
     num_seeds: their number of runs (raised to `stats.MIN_RUNS`).
   """
   workdir = workdir.rstrip('/') or workdir
-  methods = [m for m in dict.fromkeys(methods) if m != 'ppo'] + ['ppo']
+  words = shlex.split(command) if command else []
+  # The MLP's PPO by a name that stays the MLP's under the command's own
+  # `--config.ppo.architecture` (which would make a bare `ppo` PPO on that
+  # network), and PPO on each method's network beside it: a plugged-in
+  # network is judged against both, never against itself.
+  network = next((w.partition('=')[2] for w in reversed(words)
+                  if w.startswith('--config.ppo.architecture=')), '')
+  mlp_ppo = ('ppo' if network in ('', names.DEFAULT_NETWORK)
+             else f'ppo{names.SEPARATOR}{names.DEFAULT_NETWORK}')
+  own = [m for m in dict.fromkeys(methods) if m != 'ppo']
+  methods = list(dict.fromkeys(
+      own + [names.same_network_ppo(m) for m in own] + [mlp_ppo]))
+  methods = [m for m in methods if m != 'ppo'] + (
+      ['ppo'] if mlp_ppo == 'ppo' else [])
   runs = max(num_seeds or stats.MIN_RUNS, stats.MIN_RUNS)
   extra = [f'--config.methods={",".join(methods)}',
            f'--config.num_seeds={runs}', f'--workdir={workdir}']
   if not command:
     train = ' '.join(['python -m launch.run --config=<your config>'] + extra)
   else:
-    words = shlex.split(command)
     # The environment prefix stays as written: VAR=value words are kept.
     keep = [w for w in words if not w.startswith((
         '--config.methods=', '--config.num_seeds=', '--workdir='))]

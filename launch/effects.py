@@ -72,25 +72,28 @@ def _seeds(results, method, targets):
   return [results_lib.entry_seeds(by_key[(t, method)]) for t in targets]
 
 
-def difference(results, method, targets, phase, paired=True):
-  """(difference, lo, hi) of `method`'s success minus PPO's in `phase`
-  (0-4), averaged over `targets` (`stats.stratified_mean_diff`).
+def difference(results, method, targets, phase, paired=True,
+               reference='ppo'):
+  """(difference, lo, hi) of `method`'s success minus `reference`'s (PPO's;
+  `ppo_smp` to judge an SMP row on its own network) in `phase` (0-4),
+  averaged over `targets` (`stats.stratified_mean_diff`).
 
   Raises:
     ValueError: for a target without runs of either, or, `paired`, runs
       whose seeds differ (one line naming the method and the target).
   """
   ours = _per_run(results, method, targets, phase)
-  ppo = _per_run(results, 'ppo', targets, phase)
+  ppo = _per_run(results, reference, targets, phase)
   seeds = None
   if paired:
-    seeds = (_seeds(results, method, targets), _seeds(results, 'ppo', targets))
+    seeds = (_seeds(results, method, targets),
+             _seeds(results, reference, targets))
     # Checked here too, with the targets' names: stratified_mean_diff's own
     # check names a task by its position only.
     try:
       stats.check_paired_seeds(*seeds, tasks=targets)
     except ValueError as err:
-      raise ValueError(f'{method} against ppo: {err}') from None
+      raise ValueError(f'{method} against {reference}: {err}') from None
   return stats.stratified_mean_diff(ours, ppo, paired=paired, seeds=seeds)
 
 

@@ -53,6 +53,7 @@ import numpy as np
 import baselines
 from configs import ladder as ladder_config
 from configs import protocols
+from launch import names as names_lib
 from launch import plots
 from launch import results as results_lib
 from launch import stats
@@ -66,6 +67,19 @@ THRESHOLDS = np.linspace(0.0, 1.0, 21)
 # What a reference budget is (the protocol is the board's own key).
 BUDGET_KEYS = ('episodes', 'time_limit', 'budget_unit', 'num_seeds')
 YOURS = ' (yours)'
+# What a row costs (`python -m benchmarks.cost`): per tier, each method's
+# time per 1,000 env steps as a ratio to MLP PPO, measured in one run.
+COST_PATH = os.path.join(os.path.dirname(os.path.abspath(baselines.__file__)),
+                         'cost', 'cost.json')
+# The transfer methods that have no row on a network over the links, and
+# why: said on the board where its cell would be.
+NOT_ON_MODULAR = {
+    'finetune': 'transplants the source\'s MLP weights into the target\'s '
+                'MLP (weight surgery), which a network over the links cannot '
+                'take',
+    'source_policy': 'acts with the source\'s MLP policy itself and learns '
+                     'nothing, so it has no network of its own to change',
+}
 
 
 def paper_targets():
@@ -134,8 +148,11 @@ def entry_command(tier, protocol, method):
     return None
   arg = tier if protocol in (None, protocols.DEFAULT) else f'{tier},{protocol}'
   base = method[:-len(YOURS)] if method.endswith(YOURS) else method
+  # A network named by `@` is kept as the sweep's ppo.architecture: the
+  # command trains the same row (`launch.names.command_flags`).
+  flags_ = ' '.join(names_lib.command_flags(base))
   return (f'python -m launch.run --config=configs/tier.py:{arg} '
-          f'--config.methods={base} (with your own overrides)')
+          f'{flags_} (with your own overrides)')
 
 
 def _input_settings(path):
@@ -300,6 +317,61 @@ def assign_groups(rows, scores, seeds, reps=stats.REPS):
   return group
 
 
+def same_network(rows, scores, seeds, reps=stats.REPS):
+  """Each row's aggregate-IQM difference from PPO on its own network.
+
+  Every ranked row gets `vs_same_network`: {reference, difference [d, lo,
+  hi] (the row minus PPO on its network, `launch.names.same_network_ppo`:
+  `ppo` for an MLP row, `ppo_smp` for `apgt_a0.5@smp`), paired}; None for
+  that PPO itself, or where that PPO is not ranked on the board.
+
+  Args:
+    rows: the ranked rows (dicts, with `method` and `base_method`).
+    scores, seeds: as `assign_groups`'.
+  """
+  for row in rows:
+    ppo = names_lib.same_network_ppo(row['base_method'])
+    if ppo == row['method'] or ppo not in scores:
+      row['vs_same_network'] = None
+      continue
+    paired = seeds[ppo] == seeds[row['method']]
+    diff = stats.aggregate_iqm_difference(
+        scores[row['method']], scores[ppo], paired=paired, reps=reps,
+        seeds=(seeds[row['method']], seeds[ppo]) if paired else None)
+    row['vs_same_network'] = {'reference': ppo, 'difference': list(diff),
+                              'paired': paired}
+
+
+@functools.lru_cache(maxsize=4)
+def _costs(path):
+  if not os.path.exists(path):
+    return {}
+  with open(path) as f:
+    return json.load(f).get('tiers', {})
+
+
+def cost_ratio(tier, method, path=None):
+  """`method`'s cost per env step on `tier` as a ratio to MLP PPO, from
+  `benchmarks.cost`'s measurement (`COST_PATH`); None where it has none.
+  A row of yours is not measured: its cost is yours to measure."""
+  entry = _costs(path or COST_PATH).get(tier, {}).get(method)
+  return entry['ratio'] if entry else None
+
+
+def pareto_front(points):
+  """The indices of (cost, success) `points` that no other point beats:
+  none is as cheap or cheaper with at least the same success, and better
+  in one. Cheapest first."""
+  order = sorted(range(len(points)), key=lambda k: (points[k][0],
+                                                    -points[k][1]))
+  front, best = [], -np.inf
+  for k in order:
+    if points[k][1] > best:
+      front.append(k)
+      best = points[k][1]
+  return front
+
+
 def improvement_matrix(final, order, reps=stats.REPS):
   """{x: {y: [P(x > y), lo, hi]}} of final success, for x != y.
 
@@ -336,6 +408,8 @@ def _board(tier, protocol, rows, targets, budget_check, reps):
   table, scores, seeds = [], {}, {}
   for row in ranked:
     entry = {'method': row.name, 'yours': row.yours,
+             'base_method': row.method,
+             'network': names_lib.network_of(row.method),
              'targets': len(targets),
              'runs': int(sum(row.entries[t]['num_seeds'] for t in targets))}
     for name, phase in PHASES.items():
@@ -348,8 +422,10 @@ def _board(tier, protocol, rows, targets, budget_check, reps):
   groups = assign_groups(table, scores, seeds, reps=reps)
   order = [r['method'] for r in table]
   improvement = improvement_matrix(scores, order, reps=reps)
+  same_network(table, scores, seeds, reps=reps)
   for r in table:
     r['p_vs_ppo'] = improvement[r['method']].get('ppo')
+    r['cost'] = None if r['yours'] else cost_ratio(tier, r['method'])
   bands = {m: stats.performance_profile_band(scores[m], THRESHOLDS, reps=reps)
            for m in order}
   return {
@@ -411,6 +487,19 @@ def _diff_cell(row):
   return f'{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}]{mark}'
 
 
+def _same_network_cell(row):
+  """`+0.012 [-0.01, +0.03] vs ppo_smp`, the row minus PPO on its network;
+  `reference` for that PPO; `-` where that PPO is not on the board."""
+  same = row.get('vs_same_network')
+  if same is None:
+    ppo = names_lib.same_network_ppo(row['base_method'])
+    return 'reference' if ppo == row['method'] else '-'
+  d = same['difference']
+  mark = '' if same['paired'] else ', unpaired'
+  return (f'{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}] vs '
+          f'{same["reference"]}{mark}')
+
+
 def markdown(boards):
   lines = ['# Leaderboard', '']
   for b in boards:
@@ -433,17 +522,26 @@ def markdown(boards):
               'not pair).', '',
               '| rank | group | method | final success IQM [95% CI] | '
               'vs group leader [95% CI] | 40% phase [95% CI] | '
-              'P(> PPO) [95% CI] | runs |',
-              '|---:|---:|---|---|---|---|---|---:|']
+              'P(> PPO) [95% CI] | vs PPO on the same network [95% CI] | '
+              'cost (x MLP PPO) | runs |',
+              '|---:|---:|---|---|---|---|---|---|---:|---:|']
     for k, r in enumerate(b['rows'], 1):
       name = f'**{r["method"]}**' if r['yours'] else r['method']
       p = _cell(r['p_vs_ppo']) if r['p_vs_ppo'] else '-'
+      cost = f'{r["cost"]:.2f}' if r.get('cost') else '-'
       lines.append(f'| {k} | {r["group"]} | {name} | {_cell(r["final"])} | '
                    f'{_diff_cell(r)} | {_cell(r["40%"])} | {p} | '
-                   f'{r["runs"]} |')
+                   f'{_same_network_cell(r)} | {cost} | {r["runs"]} |')
     for method, u in b['unranked'].items():
       lines.append(f'| - | - | {method} (not ranked: {u["why"]}) '
-                   '| | | | | |')
+                   '| | | | | | | |')
+    networks = sorted({r['network'] for r in b['rows']}
+                      - {names_lib.DEFAULT_NETWORK})
+    if networks:
+      lines += [''] + [
+          f'No row of {method} on {" or ".join(networks)}: it {why}.'
+          for method, why in NOT_ON_MODULAR.items()
+          if any(r['base_method'] == method for r in b['rows'])]
     order = [r['method'] for r in b['rows']]
     if len(order) > 1:
       lines += ['', 'Probability of improvement, P(row > column) of final '
@@ -456,7 +554,17 @@ def markdown(boards):
         lines.append(f'| {x} | ' + ' | '.join(cells) + ' |')
     lines.append('')
   lines += ['Final success: each run\'s mean success over the last fifth of '
-            'its episodes. P(X > Y): rliable\'s probability of improvement, '
+            'its episodes. A row is its method and its network: a name '
+            'without @ trains Table II\'s MLP (or the network in its name: '
+            'ppo_smp, modular_finetune_transformer), METHOD@NETWORK another '
+            '(apgt_a0.5@smp). vs PPO on the same network: the row\'s '
+            'aggregate IQM minus that of PPO on its network (ppo for an MLP '
+            'row, ppo_smp for an SMP row), paired bootstrap. Cost: time per '
+            '1,000 env steps as a ratio to MLP PPO, measured side by side '
+            'in one run on one target of the tier (python -m '
+            'benchmarks.cost), never from the rows\' own job times, which '
+            'were taken on other machines under other loads. '
+            'P(X > Y): rliable\'s probability of improvement, '
             'the chance that a run of X beats a run of Y on a target (ties '
             'half), averaged over targets, with rliable\'s stratified '
             'independent bootstrap. Performance profiles: the fraction of '
@@ -554,6 +662,50 @@ def plot(boards, path):
   plots.save(fig, path)
 
 
+def plot_cost(boards, path):
+  """Per tier with measured costs: each ranked row's final success (IQM
+  and interval) against its cost ratio to MLP PPO, on a log scale, with
+  the Pareto front (no row cheaper and at least as good) drawn and its
+  rows named in bold. Returns False, writing nothing, where no row has a
+  cost."""
+  shown = [b for b in boards if any(r.get('cost') for r in b['rows'])]
+  if not shown:
+    return False
+  plt = plots.pyplot()
+  fig, axes = plt.subplots(1, len(shown), squeeze=False,
+                           figsize=(6.6 * len(shown), 5.4))
+  for ax, b in zip(axes[0], shown, strict=True):
+    rows = [r for r in b['rows'] if r.get('cost')]
+    points = [(r['cost'], r['final'][0]) for r in rows]
+    front = pareto_front(points)
+    for k, r in enumerate(rows):
+      color = plots.method_color(r['method'])
+      x, y = points[k]
+      ax.errorbar([x], [y], yerr=[[y - r['final'][1]], [r['final'][2] - y]],
+                  fmt='o', color=color, markersize=5, capsize=2,
+                  linewidth=1)
+      ax.annotate(r['method'], (x, y), xytext=(4, 3),
+                  textcoords='offset points', fontsize=6.5,
+                  fontweight='bold' if k in front else 'normal')
+    fx = [points[k][0] for k in front]
+    fy = [points[k][1] for k in front]
+    ax.step(fx + [max(p[0] for p in points) * 1.15], fy + [fy[-1]],
+            where='post', color='black', linewidth=1, alpha=0.6,
+            label='Pareto front')
+    ax.set_xscale('log')
+    ax.set_ylim(0, 1)
+    ax.set_xlabel('cost per env step, x MLP PPO (log; python -m '
+                  'benchmarks.cost)', fontsize=9)
+    ax.set_ylabel('final success, aggregate IQM (95% CI)', fontsize=9)
+    ax.set_title(f'{b["tier"]} tier: success against cost', fontsize=10,
+                 loc='left')
+    ax.grid(alpha=0.3, which='both')
+    ax.legend(fontsize=8, frameon=False, loc='lower right')
+  fig.tight_layout()
+  plots.save(fig, path)
+  return True
+
+
 def reference_inputs():
   """The `ref:` names of both tiers' shipped references (short names:
   the protocol of the first workdir given, else the default one)."""
@@ -585,9 +737,12 @@ def main(argv):
   with atomic.atomic_open(os.path.join(out, 'leaderboard.md'), 'w') as f:
     f.write(markdown(boards))
   plot(boards, os.path.join(out, 'leaderboard.png'))
+  costs = plot_cost(boards, os.path.join(out, 'leaderboard_cost.png'))
   print(summary(boards))
-  print(f'wrote leaderboard.md, leaderboard.json and leaderboard.png to '
-        f'{os.path.abspath(out)}')
+  files = ('leaderboard.md, leaderboard.json, leaderboard.png and '
+           'leaderboard_cost.png' if costs else
+           'leaderboard.md, leaderboard.json and leaderboard.png')
+  print(f'wrote {files} to {os.path.abspath(out)}')
 
 
 if __name__ == '__main__':

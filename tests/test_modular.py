@@ -281,6 +281,30 @@ def _sources_for(task, ids):
                       info.action_names) for s in ids]
 
 
+def test_modular_critic_takes_the_critic_and_normaliser_alone(tiny_model):
+  # modular_critic: the pretrained critic and normaliser, bit for bit, under
+  # the actor and log std that PPO on smp starts with for the same seeds.
+  _, path, _ = tiny_model
+  options = {'pretrained': path}
+  finetune = agents.make('modular_finetune', ARMS[5], [0, 1], SMALL,
+                         options=options, architecture='smp')
+  critic = agents.make('modular_critic', ARMS[5], [0, 1], SMALL,
+                       options=options, architecture='smp')
+  fresh = agents.make('ppo', ARMS[5], [0, 1], dict(SMALL, architecture='smp'))
+  for a, b in zip(critic.critic.parameters(), finetune.critic.parameters(),
+                  strict=True):
+    assert torch.equal(a, b)
+  for a, b, c in zip(critic.actor.parameters(), fresh.actor.parameters(),
+                     finetune.actor.parameters(), strict=True):
+    assert torch.equal(a, b) and not torch.equal(a, c)
+  assert torch.equal(critic.log_std, fresh.log_std)
+  np.testing.assert_allclose(finetune.log_std.detach().numpy(), -0.7)
+  np.testing.assert_array_equal(critic.obs_norm.mean, finetune.obs_norm.mean)
+  assert not np.array_equal(critic.obs_norm.mean, fresh.obs_norm.mean)
+  with pytest.raises(ValueError, match='Unknown parts'):
+    pretrain.load_into(fresh, pretrain.load_model(path), path, ('actr',))
+
+
 def test_finetune_starts_every_run_from_the_pretrained_network(tiny_model):
   directory, path, ids = tiny_model
   found = pretrain.find_pretrained('smp', _sources_for('insert5/g', ids),
@@ -377,7 +401,8 @@ def test_weight_surgery_refuses_a_modular_network():
 def test_the_ladder_runs_the_new_families_from_the_shipped_model(
     tmp_path, architecture):
   # The command (at a tiny budget), with PPO's architecture at its
-  # default and as the transformer: modular_finetune_smp keeps its own.
+  # default and as the transformer: modular_finetune_smp keeps its own, and
+  # the others carry the sweep's network in their names.
   workdir = tmp_path / 'w'
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.run', '--config=configs/ladder.py',
@@ -391,14 +416,17 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
   assert proc.returncode == 0, proc.stderr[-3000:]
   with open(workdir / 'report.json') as f:
     rows = {r['method']: r for r in json.load(f)['results']}
-  assert set(rows) == {'ppo', 'modular_finetune_smp', 'shaping'}
-  assert rows['ppo']['source_sha256'] == {}
+  ppo, shaping = (('ppo', 'shaping') if architecture == 'mlp' else
+                  ('ppo_transformer', 'shaping@transformer'))
+  assert set(rows) == {ppo, 'modular_finetune_smp', shaping}
+  assert rows[ppo]['source_sha256'] == {}
+  assert len(rows[shaping]['source_sha256']) == 8
   assert len(rows['modular_finetune_smp']['source_sha256']) == 8
   # The pretrained network it started from, by SHA-256, as models.json has it.
   index = pretrain.read_index(pretrain.default_directory())
   assert rows['modular_finetune_smp']['pretrained_sha256'] == {
       'ladder_smp.pt': index['ladder_smp.pt']['sha256']}
-  assert 'pretrained_sha256' not in rows['ppo']
+  assert 'pretrained_sha256' not in rows[ppo]
   with open(workdir / 'config.json') as f:
     assert json.load(f)['ppo']['architecture'] == architecture
 
