@@ -85,6 +85,12 @@ def get_config(protocol=protocols.DEFAULT):
   # process; 0 puts all of them in one job.
   config.seeds_per_job = 0
   config.num_workers = 2  # Local worker processes (2: a 2-core machine).
+  # Write TensorBoard event files while training: per run, each episode's
+  # return and success, each update's losses and selected source, under
+  # <workdir>/tensorboard/ (launch/tensorboard_log.py; local launcher only).
+  # Needs the extra: pip install -e '.[tensorboard]'. It changes no number:
+  # a workdir made with it resumes without it, and vice versa.
+  config.tensorboard = False
   # After training, export each target's best PPO run (by deterministic
   # success on 100 fresh episodes) as a source model (configs/sources.py).
   config.export_sources = False

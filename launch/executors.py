@@ -25,6 +25,7 @@ import threading
 import time
 
 from launch import jobs as jobs_lib
+from launch import progress as progress_lib
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -97,8 +98,8 @@ def run_in_process(jobs, config, metrics_path, progress, finished):
   class _Direct:  # The progress queue of in-process jobs.
 
     def put(self, item):
-      _, episodes, successes = item
-      progress.add(episodes, successes)
+      key, episodes, successes = item
+      progress.add(episodes, successes, key)
 
   for job in jobs:
     record, checkpoint = _result(job, lambda job=job: jobs_lib.run_job(
@@ -173,8 +174,9 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers):
           pending, timeout=0.25,
           return_when=concurrent.futures.FIRST_COMPLETED)
       while not queue.empty():
-        _, episodes, successes = queue.get()
-        progress.add(episodes, successes)
+        key, episodes, successes = queue.get()
+        progress.add(episodes, successes, key)
+      progress.tick()
       for future in done:
         job = futures[future]
         record, checkpoint = _result(job, future.result)
@@ -264,15 +266,31 @@ def connect_ray(num_workers, ray_address=None):
 
 
 def run_ray(jobs, config, progress, finished):
-  """Runs the jobs as Ray tasks of one CPU each (no per-update metrics)."""
+  """Runs the jobs as Ray tasks of one CPU each (no per-update metrics; the
+  learning episodes reach the progress bar every few seconds)."""
   ray = _import_ray()
-  remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
-  refs = {remote.remote(job, config, None, None, 1): job for job in jobs}
-  pending = list(refs)
-  while pending:
-    done, pending = ray.wait(pending, num_returns=1)
-    job = refs[done[0]]
-    record, checkpoint = _result(job, lambda ref=done[0]: ray.get(ref))
-    progress.add(len(job.seeds) * record['episodes'],
-                 int(sum(map(sum, record['success']))))
-    finished(job, record, checkpoint)
+  from ray.util import queue as ray_queue  # pylint: disable=import-outside-toplevel
+  # The tasks' episodes come through a queue actor that takes no CPU (the
+  # tasks have them all).
+  queue = ray_queue.Queue(actor_options={'num_cpus': 0})
+  try:
+    remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
+    refs = {remote.remote(job, config, None, progress_lib.Batched(queue), 1):
+            job for job in jobs}
+    pending = list(refs)
+    while pending:
+      done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
+      waiting = queue.size()
+      if waiting:
+        for key, episodes, successes in queue.get_nowait_batch(waiting):
+          progress.add(episodes, successes, key)
+      progress.tick()
+      for ref in done:
+        job = refs[ref]
+        record, checkpoint = _result(job, lambda ref=ref: ray.get(ref))
+        finished(job, record, checkpoint)
+  finally:
+    try:
+      queue.shutdown(force=True)
+    except Exception:  # pylint: disable=broad-except
+      pass  # Ray going down already takes the actor with it.

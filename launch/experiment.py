@@ -6,12 +6,15 @@ changes a run's numbers.
 """
 
 import dataclasses
+import inspect
 import os
 from typing import Dict, Tuple
 
 import agents
 import baselines
 import hetero_suite
+from agents import architectures
+from agents import contract
 from agents import sources as sources_lib
 from configs import protocols
 from hetero_suite import checks
@@ -149,13 +152,60 @@ def task_info(task_id: str) -> agents.TaskInfo:
                          hetero_suite.action_spec(env).names)
 
 
+def _network_fault(err, network):
+  """Whether `err` was raised inside the plug-in network `network`'s own
+  `network` or `normalizer` (while PPO built it): such a fault is the
+  architecture's, not the agent factory's, and is named as the contract's."""
+  if ':' not in network:
+    return False  # A shipped architecture: its faults are bugs, not input.
+  try:
+    arch = architectures.resolve(network)
+  except ValueError:
+    return False
+  codes = set()
+  for part in ('network', 'normalizer'):
+    code = getattr(inspect.unwrap(getattr(type(arch), part, None) or
+                                  getattr(arch, part)), '__code__', None)
+    if code is not None:
+      codes.add(code)
+  tb = err.__traceback__
+  while tb is not None:
+    if tb.tb_frame.f_code in codes:
+      return True
+    tb = tb.tb_next
+  return False
+
+
+def _check_networks(agent, method, target, info, num_runs) -> None:
+  """Runs the actor and critic of an agent built on PPO's networks once
+  (`agents.contract.check_networks`); an agent with other internals (no
+  `actor`, `critic` and `architecture`) is left alone."""
+  if not all(hasattr(agent, k) for k in ('actor', 'critic', 'architecture')):
+    return
+  cfg = getattr(agent, 'config', None)
+  # PPO's actor gives the mean, and with the tanh-softplus head the std's
+  # input as well (`PPO.distribution`).
+  heads = 2 if getattr(cfg, 'policy_head', 'gaussian') == 'tanh_softplus' else 1
+  normalizer = (getattr(agent, 'obs_norm', None)
+                if getattr(cfg, 'norm_obs', True) else None)
+  try:
+    contract.check_networks(method.network, info, agent.actor,
+                                 agent.critic, heads * info.act_dim, num_runs,
+                                 normalizer)
+  except ValueError as err:
+    raise ValueError(f'{method.name} on {target}: {err}') from None
+
+
 def check_agents(experiment: Experiment, plain_config) -> None:
-  """Builds every (target, method) agent once, with one run, and drops it.
+  """Builds every (target, method) agent once, runs its networks, drops it.
 
   This checks every value an agent reads (PPO's, `apgt`'s, `ptf`'s and a
-  plug-in's own `agent` section, and the sources' fit to each target)
-  before a sweep writes anything, so bad input costs one line and leaves
-  nothing behind.
+  plug-in's own `agent` section, and the sources' fit to each target), and
+  a plugged-in network's fit to the architecture contract on each target
+  (its actor's and critic's output shapes, `forward_runs`), before a sweep
+  writes anything, so bad input costs one line and leaves nothing behind.
+  Each agent is built with two runs (one if the sweep has one), so that
+  `forward_runs` is checked on a proper subset of them.
 
   Raises:
     ValueError: naming the method, the target and what is wrong.
@@ -163,14 +213,24 @@ def check_agents(experiment: Experiment, plain_config) -> None:
   for target in experiment.targets:
     info = task_info(target)
     for method in experiment.methods:
-      job = experiment.job(target, method.name, experiment.seeds[:1])
+      job = experiment.job(target, method.name, experiment.seeds[:2])
       try:
-        jobs.make_agent(job, plain_config, info)
+        agent = jobs.make_agent(job, plain_config, info)
       except ValueError as err:
         raise ValueError(f'{method.name} on {target}: {err}') from None
-      except TypeError as err:  # A factory that does not fit the contract.
-        raise ValueError(f'{method.name} on {target}: the agent factory does '
-                         f'not fit agents/core.py\'s contract: {err}') from None
+      except Exception as err:  # pylint: disable=broad-except
+        if _network_fault(err, method.network):
+          raise ValueError(
+              f'{method.name} on {target}: the network {method.network} '
+              'breaks the architecture contract (agents/architectures.py): '
+              f'building it raised {type(err).__name__}: '
+              f'{" ".join(str(err).split())}') from None
+        if isinstance(err, TypeError):  # A factory that does not fit.
+          raise ValueError(f'{method.name} on {target}: the agent factory '
+                           'does not fit agents/core.py\'s contract: '
+                           f'{err}') from None
+        raise
+      _check_networks(agent, method, target, info, len(job.seeds))
 
 
 def build(config) -> Experiment:
@@ -196,6 +256,7 @@ def build(config) -> Experiment:
     parse_task(task_id)
   # Each name carries its network: the sweep's ppo.architecture for a
   # method that names none (`apgt_a0.5` on smp is `apgt_a0.5@smp`).
+  architectures.check_name(c.ppo.architecture)
   methods = tuple(methods_lib.parse(m, c.ppo.architecture)
                   for m in _split(c.methods))
   seen = {}

@@ -25,6 +25,7 @@ from agents import loop
 from agents.sources import SourceModel
 from launch import machine as machine_lib
 from launch import methods as methods_lib
+from launch import tensorboard_log
 
 
 @functools.lru_cache(maxsize=1)
@@ -109,6 +110,26 @@ def _checkpoint_bytes(agent):
       return f.read()
 
 
+def _tensorboard_writer(job, config, metrics_path):
+  """The job's TensorBoard writer (`launch.tensorboard_log`), or None.
+
+  The events go to the workdir, which a job knows by its metrics file
+  (`<workdir>/metrics/<job>.jsonl`, `launch.workdir.metrics_path`); a job
+  without one (a Ray task) writes none, and a sweep refuses the key with
+  Ray before it starts. Whatever the key says, the events of an earlier,
+  interrupted try of this job's runs are removed: the runs start over, and
+  a resume without the key would leave their partial curves behind.
+  """
+  if not metrics_path:
+    return None
+  workdir = os.path.dirname(os.path.dirname(os.path.abspath(metrics_path)))
+  if not config.get('tensorboard'):
+    tensorboard_log.clear_runs(workdir, job)
+    return None
+  return tensorboard_log.JobWriter(workdir, job, config['episodes'],
+                                   config.get('budget_unit', 'episodes'))
+
+
 def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   """Trains `job` and returns `(record, checkpoint_bytes)`.
 
@@ -117,8 +138,10 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
     config: the experiment config as a plain dict.
     metrics_path: optional JSON-lines file; one line per update is appended
       while training (the file starts afresh: a redone job starts over).
-    progress: optional queue; gets `(job.key, episodes, successes)` as
-      learning episodes end.
+      With `config['tensorboard']`, the runs' TensorBoard events go to the
+      `tensorboard/` folder beside its folder (the workdir's).
+    progress: optional queue; gets `(job.key, 0, 0)` as training starts
+      and `(job.key, episodes, successes)` as learning episodes end.
     num_threads: optional torch intra-op threads (1 when workers share the
       cores).
   """
@@ -137,6 +160,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   # often it chose each source since the last update (one-hot for APGT's
   # one selection per update, option-choice counts for PTF).
   updates = {'episodes_done': [], 'selection': []}
+  board = _tensorboard_writer(job, config, metrics_path)
   metrics_file = None
   if metrics_path:
     metrics_file = open(metrics_path, 'w')  # pylint: disable=consider-using-with
@@ -164,19 +188,31 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
                    for k, v in metrics.items() if k != 'selection/counts'})
       metrics_file.write(json.dumps(line) + '\n')
       metrics_file.flush()
+    if board is not None:
+      board.update(metrics, episodes_done)
 
   def on_episodes(runs, returns, success):
-    del returns
-    progress.put((job.key, len(runs), int(success.sum())))
+    if board is not None:
+      board.episodes(runs, returns, success)
+    if progress is not None:
+      progress.put((job.key, len(runs), int(success.sum())))
 
+  if progress is not None:
+    # The ETA's rate runs from the first job's start, not the workers'.
+    progress.put((job.key, 0, 0))
   try:
     log = loop.train(agent, venv, len(job.seeds), config['episodes'],
                      on_update=on_update,
-                     on_episodes=on_episodes if progress is not None else None,
+                     on_episodes=(on_episodes if progress is not None
+                                  or board is not None else None),
                      budget_unit=config.get('budget_unit', 'episodes'))
   finally:
-    if metrics_file is not None:
-      metrics_file.close()
+    try:
+      if metrics_file is not None:
+        metrics_file.close()
+    finally:
+      if board is not None:
+        board.close()  # Writes what it still buffers.
   # The models this job's agent read (none for PPO), by SHA-256.
   read = source_ids if methods_lib.parse(job.method).uses_sources else []
   record = {

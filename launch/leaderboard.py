@@ -290,6 +290,11 @@ def _pairs(a, b, targets):
 def assign_groups(rows, scores, seeds, reps=stats.REPS):
   """Groups down a ranking by paired differences from each group's leader.
 
+  A row with fewer than `stats.MIN_RUNS` runs on some target (reachable
+  with `--nobudget_check`) is ungrouped: its interval says nothing (one
+  run a target collapses it to a point), so it neither joins nor opens a
+  group; its `group` is None and `ungrouped` says why.
+
   Args:
     rows: the ranked rows (dicts, best first); each gets `group`,
       `vs_leader` ([difference, lo, hi] of the group leader's aggregate IQM
@@ -303,6 +308,12 @@ def assign_groups(rows, scores, seeds, reps=stats.REPS):
   group, leader = 0, None
   for row in rows:
     name = row['method']
+    fewest = min(len(np.atleast_1d(s)) for s in scores[name])
+    if fewest < stats.MIN_RUNS:
+      row.update(group=None, vs_leader=None, paired=None,
+                 ungrouped=f'{fewest} run(s) on a target, fewer than the '
+                 f'{stats.MIN_RUNS} an interval takes')
+      continue
     if leader is None:
       group, leader = 1, name
       row.update(group=1, vs_leader=None, paired=None)
@@ -480,9 +491,13 @@ def _cell(v):
 
 
 def _diff_cell(row):
+  if row.get('ungrouped'):
+    return f'ungrouped: {row["ungrouped"]}'
   if row['vs_leader'] is None:
     return 'leader'
-  d = row['vs_leader']
+  # `vs_leader` is the leader minus the row; the cell reads the row minus
+  # the leader, so that a row behind its leader shows a negative number.
+  d = [-row['vs_leader'][0], -row['vs_leader'][2], -row['vs_leader'][1]]
   mark = '' if row['paired'] else ' (unpaired)'
   return f'{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}]{mark}'
 
@@ -521,7 +536,8 @@ def markdown(boards):
               'shares seed k on every target; "unpaired" where the seeds do '
               'not pair).', '',
               '| rank | group | method | final success IQM [95% CI] | '
-              'vs group leader [95% CI] | 40% phase [95% CI] | '
+              'vs group leader (row - leader) [95% CI] | '
+              '40% phase [95% CI] | '
               'P(> PPO) [95% CI] | vs PPO on the same network [95% CI] | '
               'cost (x MLP PPO) | runs |',
               '|---:|---:|---|---|---|---|---|---|---:|---:|']
@@ -529,7 +545,8 @@ def markdown(boards):
       name = f'**{r["method"]}**' if r['yours'] else r['method']
       p = _cell(r['p_vs_ppo']) if r['p_vs_ppo'] else '-'
       cost = f'{r["cost"]:.2f}' if r.get('cost') else '-'
-      lines.append(f'| {k} | {r["group"]} | {name} | {_cell(r["final"])} | '
+      group = '-' if r['group'] is None else r['group']
+      lines.append(f'| {k} | {group} | {name} | {_cell(r["final"])} | '
                    f'{_diff_cell(r)} | {_cell(r["40%"])} | {p} | '
                    f'{_same_network_cell(r)} | {cost} | {r["runs"]} |')
     for method, u in b['unranked'].items():
@@ -592,8 +609,10 @@ def summary(boards):
       if r['yours']:
         p = (f', P(> ppo) {_cell(r["p_vs_ppo"])}' if r['p_vs_ppo']
              else '')
-        lines.append(f'  {r["method"]}: rank {k} of {len(rows)}, group '
-                     f'{r["group"]}, IQM {_cell(r["final"])}{p}')
+        group = (f'group {r["group"]}' if r['group'] is not None else
+                 f'ungrouped ({r["ungrouped"]})')
+        lines.append(f'  {r["method"]}: rank {k} of {len(rows)}, {group}, '
+                     f'IQM {_cell(r["final"])}{p}')
     for method, u in b['unranked'].items():
       if u['yours']:
         how = f'; to enter it: {u["command"]}' if u['command'] else ''
@@ -623,7 +642,9 @@ def plot(boards, path):
               color='black')
     ax.set_yticks(y)
     ax.set_yticklabels([f'{r["method"]}  (group {r["group"]})'
-                        for r in rows], fontsize=8)
+                        if r['group'] is not None else
+                        f'{r["method"]}  (ungrouped)' for r in rows],
+                       fontsize=8)
     for label, r in zip(ax.get_yticklabels(), rows, strict=True):
       if r['yours']:
         label.set_fontweight('bold')

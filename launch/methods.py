@@ -47,8 +47,7 @@ _LEADING_ZERO = re.compile(r'^0\d')
 _VALID = ('ppo, apgt_a<alpha> (alpha in [0, 1]), ptf, '
           + ', '.join(BASELINE_METHODS)
           + ', {ppo,modular_zeroshot,modular_finetune,modular_critic}_'
-          '{smp,transformer}; any of them built on PPO as METHOD@NETWORK '
-          '(e.g. apgt_a0.5@smp)')
+          '{smp,transformer}, METHOD@NETWORK')
 
 
 @dataclasses.dataclass(frozen=True)

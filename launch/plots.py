@@ -29,7 +29,11 @@ _BAND = ('shaded: 95% interval of the mean over runs (mean ± 1.96 standard '
 
 def pyplot():
   """matplotlib.pyplot on the Agg backend (no display needed)."""
+  import logging  # pylint: disable=import-outside-toplevel
   import matplotlib  # pylint: disable=import-outside-toplevel
+  # Its font cache's first build logs at INFO, which absl prints as a
+  # stray `I1221 ... generated new fontManager` line among the results.
+  logging.getLogger('matplotlib.font_manager').setLevel(logging.WARNING)
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
   return plt

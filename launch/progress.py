@@ -1,12 +1,31 @@
-"""The progress bar of a sweep: learning episodes, live success, and an ETA.
+"""The progress of a sweep: learning episodes, live success, and an ETA.
 
-tqdm's own remaining-time estimate extrapolates the episode rate, which is
-far off early in a sweep (early episodes run to the time limit, later ones
-end at the goal; jobs differ in cost). The ETA shown here is made from the
-jobs' estimated costs (`experiment.Job.estimated_cost`) once a job has
-finished, and is not shown before.
+The executors feed `Progress` the learning episodes of the running jobs as
+they end (`add`, from `launch.jobs.run_job`'s progress queue; a Ray task's
+through `Batched`, every few seconds), each finished job (`job_done`), and a
+`tick` now and then while they wait. The ETA is the episodes left at the
+rate of the episodes done so far, across every running job, since the
+first job started training (its `(key, 0, 0)`
+event; the workers' start-up before it, tens of seconds on a busy machine,
+would weigh on the first minutes' rate as if it were training): with
+several workers that rate already holds the parallelism, and it is known
+`SETTLE` seconds after the first job's start, long before a job finishes.
+Runs a resumed workdir already holds count in the bar but not in the rate
+(they were not made now).
+
+The rate is a rough one early on (the first episodes run to the time limit
+and later ones end at the goal, so it over-estimates at first) and turns
+optimistic at the end of a sweep whose last job runs alone on one worker.
+
+Where stderr is a terminal the bar is redrawn in place; elsewhere (a file, a
+batch scheduler's log) a redraw per event would fill the file with hundreds
+of KB of them, so a plain line is written instead: once at the start, once
+the ETA is first known, at each finished job, every `PLAIN_INTERVAL`
+seconds, and at the end. The `finished JOB in N s` lines go to stdout in
+both cases.
 """
 
+import sys
 import time
 
 import tqdm
@@ -14,56 +33,246 @@ import tqdm
 _FORMAT = ('{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} ep '
            '[{elapsed}{postfix}]')
 
+# Seconds between the plain lines written where stderr is not a terminal.
+PLAIN_INTERVAL = 60.0
+# Seconds of training before an ETA is shown: the rate of the first few
+# episodes (one run that reached the goal at once) says next to nothing.
+SETTLE = 10.0
+# Seconds between the bar's redraws on a terminal (and at least between
+# those `tick` forces while no episode ends, so the elapsed time moves).
+_BAR_INTERVAL = 0.5
+_TICK_INTERVAL = 1.0
+# Episode events the live success rate is taken over.
+_SUCCESS_WINDOW = 50
 
-def eta_seconds(elapsed, done_cost, total_cost):
-  """Seconds left if the rest runs at the cost rate of the finished jobs.
+
+def eta_seconds(elapsed, done, total):
+  """Seconds left if the rest of `total` goes at the rate `done` went.
+
+  Args:
+    elapsed: seconds spent on `done`.
+    done: the work done in `elapsed` (episodes, or any other measure).
+    total: all the work, `done` included.
 
   Returns:
-    None before any job has finished (no rate to go by).
+    None while nothing is done (no rate to go by).
   """
-  if done_cost <= 0:
+  if done <= 0:
     return None
-  return elapsed * max(total_cost - done_cost, 0.0) / done_cost
+  return elapsed * max(total - done, 0.0) / done
+
+
+def _is_terminal(stream):
+  isatty = getattr(stream, 'isatty', None)
+  try:
+    return bool(isatty and isatty())
+  except ValueError:  # A closed stream.
+    return False
 
 
 class Progress:
-  """A progress bar over the learning episodes of a sweep's jobs."""
+  """The progress of a sweep's jobs over their learning episodes.
 
-  def __init__(self, jobs, episodes):
-    self._total_cost = sum(j.estimated_cost for j in jobs)
-    self._done_cost = 0.0
-    self._start = time.time()
+  Attributes:
+    total: the sweep's learning episodes, those of resumed runs included.
+    done: the episodes done, those of resumed runs included.
+    bar: the tqdm bar, or None where plain lines are written.
+  """
+
+  def __init__(self, jobs, episodes, done_runs=0, file=None, plain=None,
+               clock=time.monotonic, interval=PLAIN_INTERVAL):
+    """Shows the start of the progress of `jobs`.
+
+    Args:
+      jobs: the `launch.experiment.Job`s to run.
+      episodes: learning episodes per run.
+      done_runs: runs the workdir already holds (a resumed sweep): shown as
+        done, not counted in the rate.
+      file: where the bar or the plain lines go; default sys.stderr.
+      plain: plain lines (True) or a bar (False); default: a bar only where
+        `file` is a terminal.
+      clock: seconds, for the rate and the plain lines' times (tests pass a
+        fake one).
+      interval: seconds between plain lines.
+    """
+    self._file = sys.stderr if file is None else file
+    self._plain = not _is_terminal(self._file) if plain is None else plain
+    self._clock = clock
+    self._interval = interval
+    self._expected = {}
+    for job in jobs:
+      self._expected[job.key] = (self._expected.get(job.key, 0)
+                                 + len(job.seeds) * episodes)
+    self._reported = dict.fromkeys(self._expected, 0)
+    self._initial = done_runs * episodes
+    self.total = self._initial + sum(self._expected.values())
+    self.done = self._initial
     self._recent = []
-    self._success = None
-    self.bar = tqdm.tqdm(total=sum(len(j.seeds) for j in jobs) * episodes,
-                         desc='episodes', dynamic_ncols=True,
-                         bar_format=_FORMAT)
-    self._show()
+    self._start = clock()
+    self._rate_start = None  # When the first job started training.
+    self._last_line = None  # When the last plain line was written,
+    self._line_done = None  # and the episodes it showed.
+    self._last_tick = self._start
+    self._eta_shown = False
+    self.bar = None
+    if self._plain:
+      self._write_line()
+    else:
+      self.bar = tqdm.tqdm(total=self.total, initial=self._initial,
+                           desc='episodes', dynamic_ncols=True,
+                           bar_format=_FORMAT, file=self._file,
+                           mininterval=_BAR_INTERVAL)
+      self.bar.set_postfix_str(self._postfix(), refresh=True)
 
-  def _show(self):
+  def elapsed(self):
+    """Seconds since the sweep started."""
+    return self._clock() - self._start
+
+  def eta(self):
+    """Seconds left at the rate of the episodes done since the first job
+    started; None before the first episode or `SETTLE` seconds."""
+    if self._rate_start is None:
+      return None
+    elapsed = self._clock() - self._rate_start
+    if elapsed < SETTLE:
+      return None
+    return eta_seconds(elapsed, self.done - self._initial,
+                       self.total - self._initial)
+
+  def success(self):
+    """The success rate of the last episodes; None before any ended."""
+    n = sum(e for e, _ in self._recent)
+    return sum(s for _, s in self._recent) / n if n else None
+
+  def _postfix(self):
     parts = []
-    if self._success is not None:
-      parts.append(f'success {self._success:.2f}')
-    eta = eta_seconds(time.time() - self._start, self._done_cost,
-                      self._total_cost)
+    success = self.success()
+    if success is not None:
+      parts.append(f'success {success:.2f}')
+    eta = self.eta()
     parts.append('eta ' + ('?' if eta is None else
                            tqdm.tqdm.format_interval(eta)))
-    self.bar.set_postfix_str(', '.join(parts), refresh=True)
+    return ', '.join(parts)
 
-  def add(self, episodes, successes):
-    """`episodes` learning episodes ended, `successes` of them at the goal."""
-    self.bar.update(episodes)
-    self._recent = (self._recent + [(episodes, successes)])[-50:]
-    n = sum(e for e, _ in self._recent)
-    if n:
-      self._success = sum(s for _, s in self._recent) / n
-    self._show()
+  def line(self):
+    """The plain line of the progress now, e.g.
+    `episodes:  50% 1515/3000 ep [00:18, success 0.51, eta 00:17]`."""
+    percent = 100.0 * self.done / self.total if self.total else 100.0
+    return (f'episodes: {percent:3.0f}% {self.done}/{self.total} ep '
+            f'[{tqdm.tqdm.format_interval(self.elapsed())}, '
+            f'{self._postfix()}]')
+
+  def _write_line(self):
+    self._file.write(self.line() + '\n')
+    self._file.flush()
+    self._last_line = self._clock()
+    self._line_done = self.done
+
+  def _maybe_write_line(self):
+    """A plain line if one is due: the first with an ETA, or `interval`
+    seconds after the last."""
+    first_eta = not self._eta_shown and self.eta() is not None
+    if first_eta or self._clock() - self._last_line >= self._interval:
+      self._eta_shown = self._eta_shown or first_eta
+      self._write_line()
+
+  def add(self, episodes, successes, key=None):
+    """`episodes` learning episodes of job `key` ended, `successes` of them
+    at the goal.
+
+    A job's episodes are counted up to its number of them: an event that
+    comes after its job was done (a queue drained late) adds nothing. The
+    first event starts the rate's clock (a job's first, `(key, 0, 0)`,
+    comes as it starts training; a first one with episodes, from a job
+    that sent no start, falls back on the sweep's start).
+    """
+    if self._rate_start is None:
+      self._rate_start = self._clock() if episodes == 0 else self._start
+    if key in self._expected:
+      episodes = min(episodes, self._expected[key] - self._reported[key])
+      self._reported[key] += episodes
+    if episodes <= 0:
+      return
+    self.done += episodes
+    self._recent = (self._recent + [(episodes, successes)])[-_SUCCESS_WINDOW:]
+    if self._plain:
+      self._maybe_write_line()
+    else:
+      # The bar redraws at most every _BAR_INTERVAL s (a refresh per event
+      # would redraw it every few episodes).
+      self.bar.set_postfix_str(self._postfix(), refresh=False)
+      self.bar.update(episodes)
+
+  def tick(self):
+    """Called now and then while the executor waits: keeps the elapsed time
+    and the ETA moving, and the plain lines coming, while no episode ends."""
+    now = self._clock()
+    if now - self._last_tick < _TICK_INTERVAL:
+      return
+    self._last_tick = now
+    if self._plain:
+      self._maybe_write_line()
+    else:
+      self.bar.set_postfix_str(self._postfix(), refresh=True)
 
   def job_done(self, job, message):
-    """Counts `job`'s cost as done and prints `message` above the bar."""
-    self._done_cost += job.estimated_cost
-    self.bar.write(message)
-    self._show()
+    """Counts all of `job`'s episodes as done (those its events did not
+    bring yet) and prints `message` to stdout (above the bar)."""
+    if self._rate_start is None:  # No event came: the sweep's start.
+      self._rate_start = self._start
+    missing = self._expected.get(job.key, 0) - self._reported.get(job.key, 0)
+    if missing > 0:
+      self._reported[job.key] += missing
+      self.done += missing
+      if self.bar is not None:
+        self.bar.update(missing)
+    if self._plain:
+      print(message, flush=True)
+      self._write_line()
+    else:
+      self.bar.write(message)
+      self.bar.set_postfix_str(self._postfix(), refresh=True)
 
   def close(self):
-    self.bar.close()
+    """Shows the last state (a bar left on screen, or a last plain line)."""
+    if self._plain:
+      if self.done != self._line_done:
+        self._write_line()
+    else:
+      self.bar.set_postfix_str(self._postfix(), refresh=False)
+      self.bar.close()
+
+
+class Batched:
+  """A progress queue for a job far from the driver (a Ray task): sums its
+  events and puts them to `queue` (with `put_nowait_batch`, as Ray's queue
+  actor has) at most every `interval` seconds, the first at once; one
+  remote call per event would cost the job a round trip every few episodes.
+
+  The last events may never be sent (nothing tells it its job ended):
+  `Progress.job_done` counts them when the job's result comes.
+  """
+
+  def __init__(self, queue, interval=2.0, clock=time.monotonic):
+    self._queue = queue
+    self._interval = interval
+    self._clock = clock
+    self._key = None
+    self._episodes = self._successes = 0
+    self._sent = None  # When the last batch was sent.
+
+  def put(self, item):
+    """Takes `(job key, episodes, successes)`, as `run_job` puts them."""
+    self._key, episodes, successes = item
+    self._episodes += episodes
+    self._successes += successes
+    now = self._clock()
+    if self._sent is not None and now - self._sent < self._interval:
+      return
+    self._sent = now
+    try:
+      self._queue.put_nowait_batch(
+          [(self._key, self._episodes, self._successes)])
+    except Exception:  # pylint: disable=broad-except
+      return  # The driver is gone or going: no reason to fail the job.
+    self._episodes = self._successes = 0

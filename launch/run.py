@@ -110,7 +110,10 @@ def _unknown_key(err, argv):
       return message + f' (config.agent has {", ".join(sorted(agent))})'
     return message + (' (config.agent is empty until your config file '
                       'declares its keys; see docs/plugins.md)')
-  return message + ' (the config file lists the valid keys)'
+  # Every experiment config derives from configs/base.py, which documents
+  # every key; the file given may set none of them itself.
+  return message + (' (configs/base.py lists and documents the valid '
+                    'keys)')
 
 
 def _shipped_configs():

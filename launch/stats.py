@@ -8,6 +8,7 @@ runs with replacement within each task (stratified by task). Written here
 with numpy/scipy because rliable 1.2.0 fails to import against pandas 3.
 """
 
+import functools
 import warnings
 
 import numpy as np
@@ -303,17 +304,48 @@ def probability_of_improvement(x_by_task, y_by_task, reps=REPS,
   if len(x_by_task) != len(y_by_task) or not len(x_by_task):
     raise ValueError(f'Need the same tasks for both, got {len(x_by_task)} '
                      f'and {len(y_by_task)}.')
-  rng = np.random.default_rng(seed)
+  xs, ys = _task_arrays(x_by_task), _task_arrays(y_by_task)
+  counts = _improvement_counts(seed, reps, tuple(
+      (len(x), len(y)) for x, y in zip(xs, ys, strict=True)))
   point, boot = 0.0, np.zeros(reps)
-  for x, y in zip(_task_arrays(x_by_task), _task_arrays(y_by_task),
-                  strict=True):
+  for x, y, (w, v) in zip(xs, ys, counts, strict=True):
     wins = (x[:, None] > y[None]) + 0.5 * (x[:, None] == y[None])
     point += float(wins.mean())
-    w = _resample_counts(rng, len(x), reps)
-    v = _resample_counts(rng, len(y), reps)
-    boot += ((w @ wins) * v).sum(1) / (len(x) * len(y))
+    # w^T K v in float32 BLAS: every term is a multiple of 0.5 and the sum
+    # is at most n * m * max(n, m) (160,000 for 20 runs), so every partial
+    # sum is exact in float32's 24 bits, in any order: the same numbers as
+    # the integer arithmetic, several times faster.
+    wk = w @ wins.astype(np.float32)
+    boot += np.einsum('ri,ri->r', wk, v).astype(np.float64) / (
+        len(x) * len(y))
   n = len(x_by_task)
   return (point / n,) + _percentile_interval(boot / n, confidence)
+
+
+@functools.lru_cache(maxsize=8)
+def _improvement_counts(seed, reps, sizes):
+  """Per task, the resample counts (w [reps, n], v [reps, m]) that
+  `probability_of_improvement` draws for `sizes` ((n, m) per task) from
+  `seed`, in its order (task by task, X's runs then Y's).
+
+  The draws depend on the seed and the sizes alone, never on the scores,
+  so every pair of a board with the same run counts draws the same ones:
+  drawn once and shared, the matrix of P(X > Y) is the same, bit for bit,
+  as drawn pair by pair, and the drawing (most of its time) is paid once.
+  Read-only: the arrays are shared between calls.
+  """
+  rng = np.random.default_rng(seed)
+  out = []
+  for n, m in sizes:
+    if n * m * max(n, m) >= 2 ** 23:
+      raise ValueError(f'{n} and {m} runs are too many for the exact float32 '
+                       'sums of probability_of_improvement (at most about 200 '
+                       'runs a task).')
+    w = _resample_counts(rng, n, reps).astype(np.float32)
+    v = _resample_counts(rng, m, reps).astype(np.float32)
+    w.flags.writeable = v.flags.writeable = False
+    out.append((w, v))
+  return tuple(out)
 
 
 def performance_profile(by_task, thresholds):

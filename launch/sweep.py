@@ -21,6 +21,7 @@ from launch import export
 from launch import jobs as jobs_lib
 from launch import progress as progress_lib
 from launch import report as report_lib
+from launch import tensorboard_log
 from launch import workdir as workdir_lib
 
 Interrupted = executors.Interrupted
@@ -74,6 +75,9 @@ def run(config, workdir=None, launcher='local', ray_address=None,
   experiment = experiment_lib.build(config)
   if launcher not in ('local', 'ray'):
     raise ValueError(f"Unknown launcher {launcher!r}; valid: local, ray.")
+  if config.get('tensorboard'):
+    # Before the agents are built: the extra missing costs one line at once.
+    tensorboard_log.check(launcher)
   workdir = workdir or workdir_lib.default_workdir(config)
   plain = workdir_lib.plain(config)
   experiment_lib.check_agents(experiment, plain)
@@ -123,7 +127,7 @@ def _train(experiment, workdir, plain, launcher):
   if not jobs:
     return
   start = time.time()
-  progress = progress_lib.Progress(jobs, config.episodes)
+  progress = progress_lib.Progress(jobs, config.episodes, done_runs=done)
 
   def finished(job, record, checkpoint):
     workdir_lib.write_result(workdir, job, record, checkpoint)

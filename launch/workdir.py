@@ -39,7 +39,8 @@ from hetero_suite import atomic
 # (`sources_dir`) is one of them: what they are is `source_sha256`.
 EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
                   'num_seeds', 'seed_offset', 'export_sources',
-                  'export_sources_to', 'command', 'sources_dir')
+                  'export_sources_to', 'command', 'sources_dir',
+                  'tensorboard')
 
 # Keys added since workdirs were first written, with the value a workdir
 # without them was made under: such a workdir resumes as before.
@@ -87,6 +88,21 @@ def _result_config(config):
       out[key] = dict(value, **(out.get(key) or {}))
     else:
       out.setdefault(key, value)
+  return out
+
+
+def _differing_keys(old, new, prefix=''):
+  """The dotted keys on which two configs differ, to the leaf
+  (`ppo.architecture`, not `ppo`), sorted."""
+  out = []
+  for key in sorted(set(old) | set(new)):
+    a, b = old.get(key), new.get(key)
+    if a == b:
+      continue
+    if isinstance(a, dict) and isinstance(b, dict):
+      out += _differing_keys(a, b, f'{prefix}{key}.')
+    else:
+      out.append(f'{prefix}{key}')
   return out
 
 
@@ -148,7 +164,7 @@ def prepare(workdir, config):
       stored = json.load(f)
     old, new = _result_config(stored), _result_config(config)
     if old != new:
-      keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+      keys = _differing_keys(old, new)
       raise ValueError(
           f'Workdir {workdir!r} holds a different config (differs in: '
           f'{", ".join(keys)}); use another --workdir or the same config.')

@@ -126,8 +126,10 @@ def test_an_unknown_method_without_a_close_name_lists_the_valid_ones():
   assert message.startswith("Unknown method 'zzzz'; valid: ppo, apgt_a<alpha>")
   assert 'kickstart' in message and 'import path' in message
   # The modular family as one pattern, not six names.
-  assert '{ppo,modular_zeroshot,modular_finetune}_{smp,transformer}' in message
-  assert '\n' not in message and len(message) < 240, message
+  assert ('{ppo,modular_zeroshot,modular_finetune,modular_critic}_'
+          '{smp,transformer}') in message
+  assert 'METHOD@NETWORK' in message
+  assert '\n' not in message and len(message) < 280, message
 
 
 def test_valid_method_names_and_a_dotted_alpha_out_of_range():

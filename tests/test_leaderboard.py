@@ -63,8 +63,19 @@ def test_aggregate_iqm_pools_runs_and_tasks():
                                       reps=500)
   assert point == pytest.approx(0.35)
   assert lo <= point <= hi
-  assert stats.aggregate_iqm([[0.5] * 4, [0.5] * 6], reps=100) == (
-      0.5, 0.5, 0.5)
+
+
+def test_aggregate_iqm_interval_hand_worked_with_other_run_counts():
+  # Task 1's runs [0, 1], task 2's one run 0.5: 3 pooled runs, so the IQM
+  # trims int(0.75) = 0 each side and is their mean. Within each task a
+  # resample of task 1 is {0, 0}, {0, 1} or {1, 1} (1/4, 1/2, 1/4) beside
+  # task 2's 0.5: IQMs 1/6, 1/2 and 5/6, so the 95% interval is exactly
+  # (1/6, 5/6). A resample of the 3 pooled runs would draw {0, 0, 0} one
+  # time in 27 (above 2.5%), putting the low end at 0, and {1, 1, 1} the
+  # high end at 1; one that weighed tasks equally would give a point of
+  # (0.5 + 0.5) / 2 all the same, but other bounds (1/4, 3/4).
+  assert stats.aggregate_iqm([[0.0, 1.0], [0.5]], reps=500) == pytest.approx(
+      (0.5, 1 / 6, 5 / 6))
 
 
 def test_paired_difference_of_a_constant_shift_is_exact():
@@ -119,8 +130,18 @@ def test_profile_and_its_band_hand_worked():
   assert stats.performance_profile(runs, taus).tolist() == pytest.approx(
       [1.0, 0.875, 0.25])
   lo, hi = stats.performance_profile_band(runs, taus, reps=500)
-  assert lo[0] == hi[0] == 1.0  # Every run is above 0 in every resample.
-  assert lo[1] < 0.875 < hi[1]
+  # Within each task, a resample of task 1's 4 runs has k above tau with k
+  # binomial (4, p) and task 2's fraction is fixed, so the band's value is
+  # (k / 4 + task 2's) / 2. At tau 0: 1 in every resample. At 0.25 (p =
+  # 3/4): P(k <= 0) = 1/256 is below 2.5% and P(k <= 1) = 13/256 above, so
+  # the low end is (1/4 + 1) / 2 = 0.625; k = 4 has P = 81/256, so the
+  # high end is 1. At 0.5 (p = 1/2, task 2's 0.5 is not above 0.5): k = 0
+  # and k = 4 each 1/16, so (0, 0.5). A pooled (unstratified) resample of
+  # the 8 runs, 2 of them above 0.5, has 5 or more above 2.7% of the time:
+  # a high end of 5/8 there. Counting a run equal to tau as above would
+  # lift the band at 0.5 (task 2's runs are 0.5).
+  np.testing.assert_allclose(lo, [1.0, 0.625, 0.0])
+  np.testing.assert_allclose(hi, [1.0, 1.0, 0.5])
 
 
 # -- groups --------------------------------------------------------------------
@@ -163,6 +184,41 @@ def test_a_chain_of_overlaps_still_splits_from_the_leader():
   assert rows[1]['vs_leader'][1] < 0 < rows[1]['vs_leader'][2]
   # c is compared with the group's leader a, not with its neighbour b.
   assert groups == [1, 1, 2] and n == 2
+
+
+def test_an_entry_of_too_few_runs_is_never_a_group_of_its_own():
+  # One run a target: the paired interval collapses to a point (0.79
+  # against the leader's run 0 gives one number), which would open a
+  # group. It is ranked but ungrouped, and the rows below it are grouped
+  # as without it (`b`, the leader's equal, stays in group 1).
+  scores = {'a': [np.array(_twenty(0.8))] * 2, 'one': [np.array([0.79])] * 2,
+            'b': [np.array(_twenty(0.8))] * 2}
+  seeds = {'a': [list(range(20))] * 2, 'one': [[0]] * 2,
+           'b': [list(range(20))] * 2}
+  rows = [{'method': m} for m in ('a', 'one', 'b')]
+  groups = leaderboard.assign_groups(rows, scores, seeds, reps=REPS)
+  assert [r['group'] for r in rows] == [1, None, 1]
+  assert groups == 1
+  assert rows[1]['vs_leader'] is None and 'fewer than the 5' in (
+      rows[1]['ungrouped'])
+  # The issue's case: two one-run entries, 0.80 against 0.79. Unguarded,
+  # the paired interval is the point [+0.01, +0.01] and the second opens a
+  # group of its own; guarded, neither is grouped.
+  scores.update(x=[np.array([0.80])] * 2)
+  seeds.update(x=[[0]] * 2)
+  old = leaderboard.stats.MIN_RUNS
+  leaderboard.stats.MIN_RUNS = 1
+  try:
+    unguarded = [{'method': m} for m in ('x', 'one')]
+    leaderboard.assign_groups(unguarded, scores, seeds, reps=REPS)
+  finally:
+    leaderboard.stats.MIN_RUNS = old
+  assert [r['group'] for r in unguarded] == [1, 2]
+  assert unguarded[1]['vs_leader'] == pytest.approx([0.01] * 3)
+  guarded = [{'method': m} for m in ('x', 'one')]
+  assert leaderboard.assign_groups(guarded, scores, seeds, reps=REPS) == 0
+  assert [r['group'] for r in guarded] == [None, None]
+  assert leaderboard._diff_cell(rows[1]).startswith('ungrouped: 1 run(s)')  # pylint: disable=protected-access
 
 
 def test_disjoint_intervals_are_groups_and_seeds_that_do_not_pair_unpaired():
@@ -324,8 +380,10 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
   assert proc.returncode == 0, proc.stderr[-3000:]
   with open(os.path.join(ROOT, 'baselines', 'scores', 'ladder.json')) as f:
     entries = len({r['method'] for r in json.load(f)['results']}) + 1
-  # A tiny budget: last of the references and the entry.
-  assert (f'kickstart:Kickstart: rank {entries} of {entries}, group'
+  # A tiny budget: last of the references and the entry; its 2 runs a
+  # target are too few for a group.
+  assert (f'kickstart:Kickstart: rank {entries} of {entries}, ungrouped (2 '
+          'run(s) on a target, fewer than the 5 an interval takes)'
           in proc.stdout), proc.stdout
   assert 'P(> ppo)' in proc.stdout
   data = json.loads((tmp_path / 'board' / 'leaderboard.json').read_text())

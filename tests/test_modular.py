@@ -22,6 +22,7 @@ from agents.normalizer import FeatureNormalizer
 from agents.ppo import PPOConfig
 from agents.sources import SourceModel
 from agents.sources import file_sha256
+from tests.test_modular_nets import reference
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
@@ -98,18 +99,22 @@ def test_one_network_acts_on_every_arm(arch):
                         dtype=torch.float32)
     assert net(z, layout=layout).shape == (2, 4, n)
     assert critic(z, layout=layout).shape == (2, 4, 1)
+    # Built for 2 links, on n: the architecture's equations over the n
+    # links of this arm's spec (tests/test_modular_nets.py's reference,
+    # written link by link), so one set of weights serves every link; a
+    # weight per link index, or links read from the wrong dims, would
+    # differ.
+    with torch.no_grad():
+      for network in (net, critic):
+        torch.testing.assert_close(network(z, layout=layout),
+                                   reference(network, z, layout),
+                                   rtol=1e-5, atol=1e-6)
     if n == 2:
       if first is None:
         first = (z, net(z, layout=layout))
       else:  # Serving 3-, 5- and 6-link arms changed nothing for 2 links.
         torch.testing.assert_close(net(first[0], layout=layout), first[1],
                                    rtol=0, atol=0)
-  # A network built for a 6-link arm is the same network on 2 links.
-  six = architectures.resolve(arch).network(
-      [torch.Generator().manual_seed(s) for s in (0, 1)], ARMS[6], 'actor',
-      ARMS[6].act_dim, 0.01, cfg)
-  torch.testing.assert_close(six(first[0], layout=links.LinkLayout(ARMS[2])),
-                             first[1], rtol=0, atol=0)
   # And the runs' weights differ, each from its own generator.
   assert not torch.allclose(first[1][0], first[1][1])
 
@@ -466,12 +471,24 @@ def test_every_agent_built_on_ppo_trains_a_modular_network(method):
   venv = hetero_suite.VectorEnv.for_seeds('reacher3', 'g', [0, 1], 2)
   agent = agents.make(method, ARMS[3], [0, 1],
                       dict(SMALL, architecture='smp'), sources=_sources())
-  before = [p.detach().clone() for p in agent.actor.parameters()]
+
+  def named():
+    return dict([(f'actor.{k}', p) for k, p in agent.actor.named_parameters()]
+                + [(f'critic.{k}', p) for k, p in
+                   agent.critic.named_parameters()]
+                + [('log_std', agent.log_std)])
+
+  before = {k: p.detach().clone() for k, p in named().items()}
   loop.train(agent, venv, 2, episodes=2, max_env_steps=48)
   assert (agent.num_updates >= 2).all()
   assert agent.obs_norm.mean.shape == (2, 7)
-  assert any(not torch.equal(a, b) for a, b in
-             zip(agent.actor.parameters(), before, strict=True))
+  # Every tensor of both networks, and the shared log std, learns in every
+  # run: f_up, f_down, the message head (3 links send messages) and the
+  # output head all reach the loss, and none is frozen by these methods.
+  # (One moved tensor would pass a network whose messages never learn.)
+  unmoved = [f'{k}[run {r}]' for k, p in named().items() for r in range(2)
+             if torch.equal(p[r], before[k][r])]
+  assert not unmoved, unmoved
 
 
 def test_multi_morphology_ppo_trains_one_network_on_every_task():

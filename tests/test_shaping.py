@@ -13,6 +13,7 @@ from agents.shaping import learning
 from configs import base
 from launch import methods
 from tests.test_baselines_agents import SMALL
+from tests.test_baselines_agents import _info
 from tests.test_baselines_agents import _setup
 from tests.test_baselines_agents import _sources
 
@@ -113,6 +114,60 @@ def test_the_critic_learns_the_shaped_rewards():
   np.testing.assert_allclose(
       returns, rollout.rewards + agent.config.gamma * phi_next - phi,
       rtol=1e-6)
+
+
+class _FirstDim:
+  """A stand-in source critic whose value is the state's first dim: phi of
+  every state the agent reads is then a number picked by hand."""
+
+  def value(self, raw_obs):
+    return np.asarray(raw_obs)[..., 0]
+
+
+@pytest.mark.parametrize('bootstrap', [True, False])
+def test_phi_at_episode_ends_through_the_agent(bootstrap):
+  # One run, one env, four steps through act and observe, as the loop
+  # drives them: s0 -> s1; s1 truncated (final observation f), the next
+  # episode starting at s2; s2 terminated (final g), the next at s3; s3 ->
+  # s4 past the rollout's end. With phi(s) = s[0]: phi(s0..s4) = 1, 2, 3,
+  # 4, 5, phi(f) = 7, phi(g) = 8; gamma 0.9, weight 0.5.
+  config = dict(SMALL, num_envs=1, rollout_length=4, gae_lambda=0.0,
+                gamma=0.9, bootstrap_truncation=bootstrap)
+  agent = agents.make('shaping', _info(), [0], config, sources=_sources(),
+                      options={'source': 'reacher2/G1', 'weight': 0.5})
+  assert agent.selected.tolist() == [0]
+  agent.sources = [_FirstDim()]
+  with torch.no_grad():  # A critic of 0 everywhere: returns = rewards.
+    agent.critic.layers[-1].weight.zero_()
+    agent.critic.layers[-1].bias.zero_()
+
+  def state(phi):
+    return np.concatenate([[phi], np.linspace(-0.5, 0.5, 10)])[None, None]
+
+  nan = np.full((1, 1, 11), np.nan)
+  steps = [  # (s, r, terminated, truncated, next, final)
+      (1.0, 0.5, False, False, 2.0, None),
+      (2.0, -1.0, False, True, 3.0, 7.0),
+      (3.0, 0.25, True, False, 4.0, 8.0),
+      (4.0, 1.0, False, False, 5.0, None)]
+  for s, r, term, trunc, nxt, final in steps:
+    obs = state(s)
+    agent.act(obs)
+    agent.observe(agents.core.Transition(
+        obs=obs, actions=np.zeros((1, 1, 3)), reward=np.full((1, 1), r),
+        terminated=np.full((1, 1), term), truncated=np.full((1, 1), trunc),
+        next_obs=state(nxt), final_obs=nan if final is None else state(final)))
+  # F = gamma phi(s') - phi(s): step 0, 0.9 * 2 - 1 = 0.8 (the next stored
+  # state); step 1, the time limit: 0.9 * 7 - 2 = 4.3 (phi of the final
+  # observation, not 0.9 * 3 - 2 of the next episode's first), or, where
+  # the time limit counts as terminal, 0 - 2; step 2, terminal: 0 - 3 (not
+  # 0.9 * 8 - 3 nor 0.9 * 4 - 3); step 3, 0.9 * 5 - 4 = 0.5 (the state
+  # after the rollout). Shaped: r + 0.5 F.
+  f_truncated = 4.3 if bootstrap else -2.0
+  want = [0.5 + 0.5 * 0.8, -1.0 + 0.5 * f_truncated, 0.25 + 0.5 * -3.0,
+          1.0 + 0.5 * 0.5]
+  _, returns = agent.advantages(agent.rollout())
+  np.testing.assert_allclose(returns[:, 0, 0], want, rtol=1e-12)
 
 
 def test_weight_zero_is_ppo():

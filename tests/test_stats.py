@@ -17,13 +17,64 @@ def test_bootstrap_interval_covers_and_is_deterministic():
   lo, hi = stats.stratified_bootstrap_ci(scores)
   assert lo < stats.iqm(scores) < hi
   assert (lo, hi) == stats.stratified_bootstrap_ci(scores)
-  assert stats.stratified_bootstrap_ci(np.ones(5)) == (1.0, 1.0)
+
+
+def test_bootstrap_interval_hand_worked():
+  # Two runs of two tasks: task 0's [0, 1], task 1's [0.5, 0.5]. The IQM
+  # of 4 scores is the mean of the middle two. Task 0's resample is {0, 0},
+  # {0, 1} or {1, 1} (1/4, 1/2, 1/4); beside task 1's two 0.5s the IQMs are
+  # 0.25, 0.5 and 0.75, so the 95% interval is exactly (0.25, 0.75). A
+  # resample of the 4 pooled scores would draw three 0s (IQM 0) 5% of the
+  # time, a low end of 0; one that kept the sample as it is, (0.5, 0.5).
+  scores = np.array([[0.0, 0.5], [1.0, 0.5]])
+  assert stats.stratified_bootstrap_ci(scores) == pytest.approx((0.25, 0.75))
 
 
 def test_stratified_resampling_stays_within_tasks():
   # Task 0 scores all 0, task 1 all 1: any within-task resample has IQM 0.5.
   scores = np.stack([np.zeros(6), np.ones(6)], axis=1)
   assert stats.stratified_bootstrap_ci(scores) == (0.5, 0.5)
+  # The board's own statistic (`aggregate_iqm`, runs as lists per task),
+  # with other run counts: 3 zeros and 9 ones pool to 12 scores whose middle
+  # six (sorted[3:9]) are ones in every within-task resample. A pooled
+  # resample of the 12 draws 4 or more zeros most of the time (IQM < 1).
+  assert stats.aggregate_iqm([np.zeros(6), np.ones(6)]) == (0.5, 0.5, 0.5)
+  assert stats.aggregate_iqm([np.zeros(3), np.ones(9)]) == (1.0, 1.0, 1.0)
+
+
+
+def test_aggregate_iqm_with_a_constant_task_takes_its_width_from_the_other():
+  # Task 0: 4 runs at v, below every run of task 1 (8 in [0.5, 1]). Pooled,
+  # the IQM of 12 is the mean of sorted[3:9]: task 0's 4th run (v) and task
+  # 1's 5 lowest, in every within-task resample (task 0 resamples to four
+  # v's). So v = 0.3 rather than 0 adds 0.3 / 6 = 0.05 to every resample
+  # and to the point: the same interval, moved. A pooled resample holds
+  # from 0 to 12 of task 0's runs, and its shift differs from resample to
+  # resample (0.05 only where it drew exactly 4).
+  varying = np.linspace(0.5, 1.0, 8)
+  point, lo, hi = stats.aggregate_iqm([np.zeros(4), varying], reps=2000)
+  assert hi - lo > 0.05  # The varying task's width, which is not nothing.
+  assert stats.aggregate_iqm([np.full(4, 0.3), varying], reps=2000) == (
+      pytest.approx((point + 0.05, lo + 0.05, hi + 0.05)))
+
+
+def test_aggregate_iqm_resamples_within_each_task_as_brute_force():
+  # Other run counts (1, 3, 25) and values: each resample is each task's
+  # own runs drawn with replacement, as many as it has, pooled; the
+  # interval is the percentile interval of those pools' IQMs.
+  rng = np.random.default_rng(7)
+  by_task = [[0.9], rng.uniform(0, 0.3, 3).tolist(),
+             rng.uniform(0.4, 1.0, 25).tolist()]
+  reps = 300
+  point, lo, hi = stats.aggregate_iqm(by_task, reps=reps, seed=5)
+  draws = np.random.default_rng(5)  # The same generator, task by task.
+  idx = [draws.integers(0, len(t), (reps, len(t))) for t in by_task]
+  iqms = [stats.iqm(np.concatenate([np.asarray(t)[i[k]] for t, i in
+                                    zip(by_task, idx, strict=True)]))
+          for k in range(reps)]
+  assert point == stats.iqm(np.concatenate(by_task))
+  assert (lo, hi) == pytest.approx(tuple(np.percentile(iqms, [2.5, 97.5])),
+                                   rel=1e-12)
 
 
 def test_probability_of_improvement_hand_worked():
