@@ -77,13 +77,16 @@ def _slice(job, plain, updates):
       np.sum(log.env_steps))
 
 
-def measure(tier, methods, updates, rounds, report=print):
+def measure(tier, methods, updates, rounds, report=print, runs=None):
   """{method: {'seconds_per_1k_steps', 'ratio', 'build_seconds'}} on
-  `tier`'s cost target; `ppo` is measured whatever `methods` holds."""
+  `tier`'s cost target; `ppo` is measured whatever `methods` holds.
+  `runs`: runs batched per slice (default the tier's, 20: a cell's)."""
   methods = ['ppo'] + [m for m in methods if m != 'ppo']
   config = tier_config.get_config(tier)
   config.targets = TARGETS[tier]
   config.methods = ','.join(methods)
+  if runs:
+    config.num_seeds = runs
   experiment = experiment_lib.build(config)
   plain = workdir_lib.plain(config)
   names = [m.name for m in experiment.methods]

@@ -41,3 +41,22 @@ def test_attention_forms_agree_and_are_printed():
   assert proc.returncode == 0, proc.stderr[-3000:]
   for name in ('sdpa', 'matmul', 'broadcast'):
     assert f'  {name}' in proc.stdout and 'x sdpa' in proc.stdout, name
+
+
+def test_cost_measures_each_method_against_ppo_in_one_run():
+  """benchmarks/cost.py at a tiny slice: every method named with its
+  network, PPO the unit, the steps of each slice counted (no time is
+  asserted beyond being positive)."""
+  from benchmarks import cost  # pylint: disable=import-outside-toplevel
+  lines = []
+  got = cost.measure('paper', ['apgt_a0.5@smp', 'ppo@mlp_sharedstd'],
+                     updates=1, rounds=2, report=lines.append, runs=2)
+  assert set(got) == {'ppo', 'apgt_a0.5@smp', 'ppo@mlp_sharedstd'}
+  assert got['ppo']['ratio'] == 1.0
+  assert all(m['seconds_per_1k_steps'] > 0 for m in got.values())
+  # Two interleaved rounds of three methods, each in another order.
+  assert len(lines) == 6
+  assert lines[0].startswith('paper round 1/2 ppo:')
+  assert lines[3].startswith('paper round 2/2 apgt_a0.5@smp:')
+  # One update of 2 runs x 8 envs x 128 steps.
+  assert '2,048 env steps' in lines[0]
