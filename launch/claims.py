@@ -247,6 +247,18 @@ def claims_of(inputs, paired=True):
   # as a table with nothing to report.
   left_out = ''.join(f'Table {t} is not judged: no PPO runs for '
                      f'{", ".join(m)}.\n\n' for t, m in missing.items())
+  held = {r['method'] for r in results}
+  for claim, methods, _, _, network in NETWORK_CLAIMS:
+    absent = [names.with_network(m, network) for m in methods
+              if names.with_network(m, network) not in held]
+    if absent:
+      # Said, so that a claim the inputs cannot judge is not read as one
+      # that holds nothing.
+      tier = ('paper' if protocols in ([], ['paper'])
+              else f'paper,{protocols[0]}')
+      left_out += (f'"{claim}" is not judged: no {", ".join(absent)} runs '
+                   f'(python -m launch.run --config=configs/tier.py:{tier} '
+                   f'--config.methods={",".join(absent)}).\n\n')
   text = (f'Protocol: {", ".join(protocols)}; bootstrap: '
           f'{"paired" if paired else "unpaired"}.\n\n' + left_out
           + markdown(rows, group_verdicts(rows), chosen, cells, paired))

@@ -8,6 +8,7 @@ import pytest
 import baselines
 from configs import ladder
 from launch import experiment
+from launch import methods as methods_lib
 from launch import workdir as workdir_lib
 
 
@@ -49,7 +50,10 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               'modular_zeroshot_smp',
                               'modular_zeroshot_transformer',
                               'modular_finetune_smp',
-                              'modular_finetune_transformer')
+                              'modular_finetune_transformer',
+                              # The control networks (PPO on the MLP with the
+                              # modular nets' normaliser, or their std).
+                              'ppo@mlp_featnorm', 'ppo@mlp_sharedstd')
 
 
 def _default_set_sha256():
@@ -65,7 +69,7 @@ def _check_sources(results):
   read; PPO reads none."""
   shipped = _default_set_sha256()
   for r in results:
-    if r['method'] == 'ppo' or r['method'].startswith('ppo_'):
+    if methods_lib.parse(r['method']).agent == 'ppo':  # PPO on any network.
       assert r['source_sha256'] == {}
     else:
       assert r['source_sha256'] and all(

@@ -274,3 +274,35 @@ def test_like_for_like_judges_a_network_against_both_ppos():
       'python -m launch.run --config=x.py --config.methods=apgt_a0.5@smp '
       '--workdir=w', 'w', ['apgt_a0.5@smp'], 20)
   assert '--config.methods=apgt_a0.5@smp,ppo_smp,ppo ' in hint
+
+
+def test_claims_judge_the_transfer_claim_on_smp_against_ppo_smp():
+  from launch import claims  # pylint: disable=import-outside-toplevel
+  from tests.test_claims import _results  # pylint: disable=import-outside-toplevel
+  # The MLP rows: apgt level with PPO. On smp: apgt_a0.25@smp 0.2 ahead of
+  # ppo_smp, apgt_a0.5@smp 0.2 behind it; ppo_smp itself far above MLP PPO,
+  # so a claim judged against MLP PPO would read both as ahead.
+  results = _results(lambda m, t: [0.5] * 5)
+  runs = {'ppo_smp': 0.7, 'apgt_a0.25@smp': 0.9, 'apgt_a0.5@smp': 0.5}
+  for row in [r for r in results if r['method'] == 'ppo']:
+    for method, value in runs.items():
+      results.append(dict(row, method=method, phases={
+          'success_per_run': [[value] * 5] * 5}))
+  rows = [r for r in claims.judge(results) if r['method'].endswith('@smp')]
+  got = {(r['table'], r['phase'], r['method']): (r['reference'],
+                                                 r['difference'])
+         for r in rows}
+  assert got[('III', 'end', 'apgt_a0.25@smp')] == ('ppo_smp',
+                                                   pytest.approx(0.2))
+  assert got[('IV', '40%', 'apgt_a0.5@smp')] == ('ppo_smp',
+                                                 pytest.approx(-0.2))
+  assert len(rows) == 2 * 2 * 2  # Two methods, two tables, two phases.
+  assert all(r['claim'].startswith('on smp') for r in rows)
+  # Without the smp rows, the text says the claim is not judged, and how
+  # to make them.
+  text, _ = claims.claims_of(['ref:paper_protocol/reacher3',
+                              'ref:paper_protocol/reacher4'])
+  assert ('"on smp: alpha 0.25 and 0.5 beat PPO on smp" is not judged: no '
+          'apgt_a0.25@smp, apgt_a0.5@smp runs (python -m launch.run '
+          '--config=configs/tier.py:paper --config.methods=apgt_a0.25@smp,'
+          'apgt_a0.5@smp).') in text
