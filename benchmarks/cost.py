@@ -11,11 +11,12 @@ fixed slice of each method instead: on one target of each tier (`TARGETS`),
 a cell's 20 runs batched as a sweep batches them, with the tier config's
 sources and settings, for `--updates` collect-and-update iterations after
 the agent is built (the build, which loads sources or a pretrained model, is
-timed apart and left out). The methods run interleaved, one slice of each
-in turn, for `--rounds` rounds, all in this one process on one core; a
-method's cost is its median slice time over the rounds, divided by its env
-steps. The ratio to `ppo` of the same round order is what the board's cost
-column shows (`launch.leaderboard` reads `--out`).
+timed apart and left out). The methods run interleaved, all in this one
+process on one core, for `--rounds` rounds: in each, every method's slice
+right after a slice of MLP PPO, and its ratio that of its time per env step
+to that PPO slice's, so that both see the same load. A method's ratio is
+its median over the rounds; it is what the board's cost column shows
+(`launch.leaderboard` reads `--out`).
 
 The methods are every row of the shipped reference scores of each tier and
 any named with `--methods`. No test asserts on the times.
@@ -90,26 +91,43 @@ def measure(tier, methods, updates, rounds, report=print, runs=None):
   experiment = experiment_lib.build(config)
   plain = workdir_lib.plain(config)
   names = [m.name for m in experiment.methods]
+  others = names[1:]
   times = {m: [] for m in names}
+  ratios = {m: [] for m in others}
   builds = {m: [] for m in names}
   steps = {}
+
+  def run(name, k):
+    job = experiment.job(TARGETS[tier], name, experiment.seeds)
+    build, seconds, n = _slice(job, plain, updates)
+    times[name].append(seconds)
+    builds[name].append(build)
+    steps[name] = n
+    report(f'{tier} round {k + 1}/{rounds} {name}: {seconds:.2f} s for '
+           f'{n:,} env steps')
+    return seconds / n
+
   for k in range(rounds):
     # Each round in another order, so that no method always runs first
-    # (or right after the costliest) in a round.
-    order = names[k % len(names):] + names[:k % len(names)]
+    # (or right after the costliest) in a round; and every slice right
+    # after a PPO slice of its own, so that a ratio compares two slices
+    # taken a few seconds apart: a machine whose load drifts (other jobs,
+    # a test suite) moves both alike.
+    order = others[k % len(others):] + others[:k % len(others)]
     for name in order:
-      job = experiment.job(TARGETS[tier], name, experiment.seeds)
-      build, seconds, n = _slice(job, plain, updates)
-      times[name].append(seconds)
-      builds[name].append(build)
-      steps[name] = n
-      report(f'{tier} round {k + 1}/{rounds} {name}: {seconds:.2f} s for '
-             f'{n:,} env steps')
+      ppo = run('ppo', k)
+      ratios[name].append(run(name, k) / ppo)
   per_k = {m: float(np.median(times[m])) / steps[m] * 1000 for m in names}
-  return {m: {'seconds_per_1k_steps': round(per_k[m], 5),
-              'ratio': round(per_k[m] / per_k['ppo'], 3),
+  out = {'ppo': {'seconds_per_1k_steps': round(per_k['ppo'], 5),
+                 'ratio': 1.0,
+                 'build_seconds': round(float(np.median(builds['ppo'])), 2)}}
+  for m in others:
+    out[m] = {'seconds_per_1k_steps': round(per_k[m], 5),
+              # The median over rounds of the slice's time per step over its
+              # own PPO slice's.
+              'ratio': round(float(np.median(ratios[m])), 3),
               'build_seconds': round(float(np.median(builds[m])), 2)}
-          for m in names}
+  return out
 
 
 def main(argv):

@@ -54,9 +54,11 @@ def test_cost_measures_each_method_against_ppo_in_one_run():
   assert set(got) == {'ppo', 'apgt_a0.5@smp', 'ppo@mlp_sharedstd'}
   assert got['ppo']['ratio'] == 1.0
   assert all(m['seconds_per_1k_steps'] > 0 for m in got.values())
-  # Two interleaved rounds of three methods, each in another order.
-  assert len(lines) == 6
-  assert lines[0].startswith('paper round 1/2 ppo:')
-  assert lines[3].startswith('paper round 2/2 apgt_a0.5@smp:')
+  # Two interleaved rounds, each method right after a PPO slice of its own,
+  # each round in another order.
+  assert len(lines) == 8
+  assert [line.split(':')[0].split()[-1] for line in lines] == [
+      'ppo', 'apgt_a0.5@smp', 'ppo', 'ppo@mlp_sharedstd',
+      'ppo', 'ppo@mlp_sharedstd', 'ppo', 'apgt_a0.5@smp']
   # One update of 2 runs x 8 envs x 128 steps.
   assert '2,048 env steps' in lines[0]
