@@ -144,8 +144,10 @@ def main(argv):
     if tier not in TARGETS:
       raise SystemExit(f'error: unknown tier {tier!r}; valid: '
                        f'{", ".join(TARGETS)}.')
-    methods = ((reference_methods(tier) if FLAGS.references else [])
-               + list(FLAGS.methods or ()))
+    # A method both shipped and named is measured once.
+    methods = list(dict.fromkeys(
+        (reference_methods(tier) if FLAGS.references else [])
+        + list(FLAGS.methods or ())))
     measured = measure(tier, methods, FLAGS.updates, FLAGS.rounds)
     out['target'][tier] = TARGETS[tier]
     out['tiers'][tier] = measured
