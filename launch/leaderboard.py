@@ -714,6 +714,12 @@ def plot_cost(boards, path):
             where='post', color='black', linewidth=1, alpha=0.6,
             label='Pareto front')
     ax.set_xscale('log')
+    # Plain ratios on the log axis (0.5, 1, 2, ...), not powers of ten.
+    ticks = [t for t in (0.25, 0.5, 1, 2, 3, 5, 8, 12, 20)
+             if min(p[0] for p in points) / 1.3 <= t
+             <= max(p[0] for p in points) * 1.3]
+    ax.set_xticks(ticks, [f'{t:g}x' for t in ticks])
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set_ylim(0, 1)
     ax.set_xlabel('cost per env step, x MLP PPO (log; python -m '
                   'benchmarks.cost)', fontsize=9)

@@ -369,8 +369,9 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
               tmp_path, 'launch.leaderboard')
   assert proc.returncode == 0, proc.stderr[-3000:]
   lines = proc.stdout.strip().splitlines()
-  assert lines[-1] == ('wrote leaderboard.md, leaderboard.json and '
-                       f'leaderboard.png to {tmp_path / "board"}')
+  assert lines[-1] == ('wrote leaderboard.md, leaderboard.json, '
+                       'leaderboard.png and leaderboard_cost.png to '
+                       f'{tmp_path / "board"}')
   assert any(line.startswith('  kickstart:Kickstart: not ranked: not at the '
                              'reference budget') and 'configs/tier.py:ladder'
              in line for line in lines), lines
