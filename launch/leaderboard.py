@@ -552,8 +552,10 @@ def markdown(boards):
     for method, u in b['unranked'].items():
       lines.append(f'| - | - | {method} (not ranked: {u["why"]}) '
                    '| | | | | | | |')
-    networks = sorted({r['network'] for r in b['rows']}
-                      - {names_lib.DEFAULT_NETWORK})
+    # The networks over the links (not the MLP, nor its controls, which
+    # take the source's MLP weights as the MLP does).
+    networks = sorted(n for n in {r['network'] for r in b['rows']}
+                      if not n.startswith(names_lib.DEFAULT_NETWORK))
     if networks:
       lines += [''] + [
           f'No row of {method} on {" or ".join(networks)}: it {why}.'
