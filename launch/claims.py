@@ -249,8 +249,8 @@ def claims_of(inputs, paired=True):
                      f'{", ".join(m)}.\n\n' for t, m in missing.items())
   held = {r['method'] for r in results}
   for claim, methods, _, _, network in NETWORK_CLAIMS:
-    absent = [names.with_network(m, network) for m in methods
-              if names.with_network(m, network) not in held]
+    absent = [m for m in (names.with_network(b, network) for b in methods)
+              if m not in held]
     if absent:
       # Said, so that a claim the inputs cannot judge is not read as one
       # that holds nothing.

@@ -64,10 +64,9 @@ def like_for_like(command, workdir, methods=(), num_seeds=None):
   mlp_ppo = ('ppo' if network in ('', names.DEFAULT_NETWORK)
              else f'ppo{names.SEPARATOR}{names.DEFAULT_NETWORK}')
   own = [m for m in dict.fromkeys(methods) if m != 'ppo']
-  methods = list(dict.fromkeys(
-      own + [names.same_network_ppo(m) for m in own] + [mlp_ppo]))
-  methods = [m for m in methods if m != 'ppo'] + (
-      ['ppo'] if mlp_ppo == 'ppo' else [])
+  ppos = dict.fromkeys(names.same_network_ppo(m) for m in own)
+  methods = own + [p for p in ppos if p not in own and p != 'ppo'] + [
+      mlp_ppo]
   runs = max(num_seeds or stats.MIN_RUNS, stats.MIN_RUNS)
   extra = [f'--config.methods={",".join(methods)}',
            f'--config.num_seeds={runs}', f'--workdir={workdir}']

@@ -287,6 +287,17 @@ def _pairs(a, b, targets):
   return _seeds(a, targets) == _seeds(b, targets)
 
 
+def _difference(a, b, scores, seeds, reps):
+  """(aggregate IQM of a minus b with its interval, paired): the paired
+  bootstrap where the two rows' runs share seeds on every target, else
+  the unpaired one."""
+  paired = seeds[a] == seeds[b]
+  diff = stats.aggregate_iqm_difference(
+      scores[a], scores[b], paired=paired, reps=reps,
+      seeds=(seeds[a], seeds[b]) if paired else None)
+  return diff, paired
+
+
 def assign_groups(rows, scores, seeds, reps=stats.REPS):
   """Groups down a ranking by paired differences from each group's leader.
 
@@ -318,10 +329,7 @@ def assign_groups(rows, scores, seeds, reps=stats.REPS):
       group, leader = 1, name
       row.update(group=1, vs_leader=None, paired=None)
       continue
-    paired = seeds[leader] == seeds[name]
-    diff = stats.aggregate_iqm_difference(
-        scores[leader], scores[name], paired=paired, reps=reps,
-        seeds=(seeds[leader], seeds[name]) if paired else None)
+    diff, paired = _difference(leader, name, scores, seeds, reps)
     if diff[1] > 0 or diff[2] < 0:  # The interval excludes 0.
       group, leader = group + 1, name
     row.update(group=group, vs_leader=list(diff), paired=paired)
@@ -345,10 +353,7 @@ def same_network(rows, scores, seeds, reps=stats.REPS):
     if ppo == row['method'] or ppo not in scores:
       row['vs_same_network'] = None
       continue
-    paired = seeds[ppo] == seeds[row['method']]
-    diff = stats.aggregate_iqm_difference(
-        scores[row['method']], scores[ppo], paired=paired, reps=reps,
-        seeds=(seeds[row['method']], seeds[ppo]) if paired else None)
+    diff, paired = _difference(row['method'], ppo, scores, seeds, reps)
     row['vs_same_network'] = {'reference': ppo, 'difference': list(diff),
                               'paired': paired}
 

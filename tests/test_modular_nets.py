@@ -142,8 +142,14 @@ def test_smp_is_its_equations_on_every_link_count(role, out_per_link):
   # link of every arm; a weight per link index, messages sent the wrong
   # way, the split first layers' parts swapped, a missing bias or the
   # critic's mean over links taken otherwise would each differ.
-  net = _scramble(SMP(_generators(), links.LinkLayout(arm(6)), role,
-                      out_per_link, 1.0))
+  _assert_reference_on_every_arm(_scramble(SMP(
+      _generators(), links.LinkLayout(arm(6)), role, out_per_link, 1.0)))
+
+
+def _assert_reference_on_every_arm(net):
+  """`net`, built for 6 links, equals `reference` on arms of 1, 2, 3 and 6
+  links, all runs and (through `forward_runs`) run 1 alone: run 1's
+  weights, not run 0's."""
   for n in (1, 2, 3, 6):
     layout = links.LinkLayout(arm(n))
     z = _inputs(layout, seed=n)
@@ -151,7 +157,6 @@ def test_smp_is_its_equations_on_every_link_count(role, out_per_link):
       torch.testing.assert_close(net(z, layout=layout),
                                  reference(net, z, layout),
                                  rtol=1e-5, atol=1e-5)
-      # One run alone: run 1's weights, not run 0's.
       torch.testing.assert_close(
           net.forward_runs(z[1:], torch.tensor([1]), layout=layout),
           reference(net, z, layout)[1:], rtol=1e-5, atol=1e-5)
@@ -197,18 +202,9 @@ def test_transformer_is_torchs_pre_norm_encoder_on_every_link_count(layers):
   # The block as torch's TransformerEncoderLayer(norm_first=True, ReLU) with
   # the same weights: post-norm, another activation, heads split another
   # way, the residuals dropped or a position code gone would each differ.
-  net = _scramble(Transformer(_generators(), links.LinkLayout(arm(6)),
-                              'actor', 1, 1.0, layers=layers))
-  for n in (1, 2, 3, 6):
-    layout = links.LinkLayout(arm(n))
-    z = _inputs(layout, seed=n)
-    with torch.no_grad():
-      torch.testing.assert_close(net(z, layout=layout),
-                                 reference(net, z, layout),
-                                 rtol=1e-5, atol=1e-5)
-      torch.testing.assert_close(
-          net.forward_runs(z[1:], torch.tensor([1]), layout=layout),
-          reference(net, z, layout)[1:], rtol=1e-5, atol=1e-5)
+  _assert_reference_on_every_arm(_scramble(Transformer(
+      _generators(), links.LinkLayout(arm(6)), 'actor', 1, 1.0,
+      layers=layers)))
 
 
 def test_transformer_critic_averages_the_links_values():
