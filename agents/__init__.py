@@ -124,22 +124,28 @@ def _shaping_factory(task, seeds, config=None, sources=(), options=None):
 
 
 def _modular_finetune_factory(task, seeds, config=None, sources=(),
-                              options=None, architecture='smp'):
+                              options=None, architecture='smp',
+                              pretrained_dir=''):
   """Registry entry: PPO from the pretrained modular network."""
-  return ModularFinetune(task, seeds, config, sources, options, architecture)
+  return ModularFinetune(task, seeds, config, sources, options, architecture,
+                         pretrained_dir)
 
 
 def _modular_critic_factory(task, seeds, config=None, sources=(),
-                            options=None, architecture='smp'):
+                            options=None, architecture='smp',
+                            pretrained_dir=''):
   """Registry entry: a fresh actor over the pretrained critic and
   normaliser."""
-  return ModularCritic(task, seeds, config, sources, options, architecture)
+  return ModularCritic(task, seeds, config, sources, options, architecture,
+                       pretrained_dir)
 
 
 def _modular_zeroshot_factory(task, seeds, config=None, sources=(),
-                              options=None, architecture='smp'):
+                              options=None, architecture='smp',
+                              pretrained_dir=''):
   """Registry entry: the pretrained modular network, zero-shot."""
-  return ModularZeroShot(task, seeds, config, sources, options, architecture)
+  return ModularZeroShot(task, seeds, config, sources, options, architecture,
+                         pretrained_dir)
 
 
 register('ppo', _ppo_factory)

@@ -1,5 +1,5 @@
 """The architecture contract checked by running a network once, before a
-sweep starts (`launch.experiment.check_agents`).
+sweep starts (`launch.sweep.experiment.check_agents`).
 
 `agents.architectures.resolve` checks that a named architecture has the
 contract's parts and call signatures; `check_networks` here runs the
@@ -45,7 +45,7 @@ def check_networks(name, task, actor, critic, actor_dim, num_runs,
                    normalizer=None, batch=4) -> None:
   """Runs an agent's networks once as PPO calls them and checks the shapes.
 
-  The pre-start check (`launch.experiment.check_agents`): a network that
+  The pre-start check (`launch.sweep.experiment.check_agents`): a network that
   breaks the contract fails here, in one line, instead of inside the first
   update of a sweep that has already written its workdir. On `batch`
   observations of zeros per run (through `normalizer`, as PPO normalises

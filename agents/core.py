@@ -75,7 +75,26 @@ class TaskInfo:
 
 
 class Agent(abc.ABC):
-  """R independent learners behind one batched interface."""
+  """R independent learners behind one batched interface.
+
+  Resuming mid-job (optional, so not declared here: `resumable(agent)`
+  tells whether an agent has it). An agent that can be stopped mid-way and
+  resumed bit for bit has the pair
+
+      state = agent.train_state()      # tensors and plain data only
+      agent.load_train_state(state)
+
+  `train_state()` returns everything the runs' future depends on (networks,
+  optimiser state, normaliser, every RNG, counters, what is stored for the
+  next update), as a tree that `torch.save` writes and
+  `torch.load(weights_only=True)` reads back (`agents.train_state`). An
+  agent built fresh by the same factory with the same task, seeds and
+  config, given `load_train_state(state)`, continues exactly as the agent
+  that saved it would have. The state is taken at an update boundary, right
+  after `update()` returned metrics (`agents.loop.train`'s
+  `on_checkpoint`). PPO has the pair, and an agent built on PPO inherits it:
+  it lists its own state in `TRAIN_STATE` (`agents.ppo.agent.PPO`).
+  """
 
   num_seeds: int
 
@@ -110,6 +129,13 @@ class Agent(abc.ABC):
   @abc.abstractmethod
   def restore(self, path: str) -> None:
     """Loads a checkpoint written by `save`."""
+
+
+def resumable(agent) -> bool:
+  """Whether `agent` can be checkpointed mid-job: it has both
+  `train_state()` and `load_train_state(state)` (`Agent`'s docstring)."""
+  return all(callable(getattr(agent, name, None))
+             for name in ('train_state', 'load_train_state'))
 
 
 def options_from(cls, options=None, **overrides):
@@ -151,6 +177,10 @@ def options_from(cls, options=None, **overrides):
 # - `options` (only if the factory names it): the agent's own config
 #   section as a dict: `config.agent` for an agent named by import path or a
 #   registered plug-in, `config.apgt` / `config.ptf` for the paper's.
+# - `pretrained_dir` (only if the factory names it): the directory of the
+#   shipped pretrained models (`baselines/modular/`, with `models.json`),
+#   where the modular family looks for the experiment's; an agent never
+#   reads `baselines` itself.
 # - the method name's own keyword arguments (e.g. `alpha` of `apgt_a0.5`).
 AgentFactory = Callable[..., Agent]
 

@@ -1,11 +1,31 @@
-"""The training loop: any `agents.core.Agent` on a seed-batched VectorEnv."""
+"""The training loop: any `agents.core.Agent` on a seed-batched VectorEnv.
+
+A job can be stopped mid-way and resumed bit for bit. After each update
+that returned metrics, `train` calls `on_checkpoint(loop_state)`; a caller
+that checkpoints then saves three trees, each of tensors and plain data
+(`agents.train_state`), and resumes from them:
+
+    def on_checkpoint(loop_state):
+      torch.save({'agent': agent.train_state(),
+                  'env': train_state.encode(venv.get_state()),
+                  'loop': loop_state()}, path)
+    ...
+    saved = torch.load(path, weights_only=True)
+    agent = make_agent(...)               # fresh, same factory and seeds
+    venv = make_venv(...)                 # fresh, same task and seeds
+    agent.load_train_state(saved['agent'])
+    venv.set_state(train_state.decode(saved['env']))
+    log = train(agent, venv, ..., resume=saved['loop'])
+"""
 
 import dataclasses
-from typing import Callable, Optional
+import functools
+from typing import Any, Callable, Optional
 
 import numpy as np
 
 from agents import core
+from agents import train_state
 
 
 @dataclasses.dataclass
@@ -44,11 +64,16 @@ def step(agent, venv, obs, shape):
   return next_obs, terminated, truncated, info
 
 
+LOOP_FORMAT = 'hetero-suite-loop/1'
+
+
 def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           on_update: Optional[Callable[[dict, np.ndarray], None]] = None,
           on_episodes: Optional[Callable[..., None]] = None,
           max_env_steps: Optional[int] = None,
-          budget_unit: str = 'episodes') -> EpisodeLog:
+          budget_unit: str = 'episodes',
+          on_checkpoint: Optional[Callable[[Callable[[], Any]], None]] = None,
+          resume: Optional[Any] = None) -> EpisodeLog:
   """Trains until every run has completed `episodes` learning episodes.
 
   With `budget_unit` 'updates' the budget counts updates instead, the
@@ -72,11 +97,27 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
     on_episodes: optional `on_episodes(runs, returns, success)` with arrays
       of the learning episodes that just ended (those within the budget).
     max_env_steps: optional cap on loop iterations, i.e. control steps of
-      every env (a benchmark's budget, or a safety net).
+      every env (a benchmark's budget, or a safety net); a resumed loop
+      counts the steps before the stop.
     budget_unit: 'episodes' or 'updates' (see above).
+    on_checkpoint: optional `on_checkpoint(loop_state)`, called after each
+      update that returned metrics (after `on_update`): the moment an
+      agent's `train_state()` is taken. `loop_state()`, called during the
+      callback, returns the loop's own state as tensors and plain data
+      (`agents.train_state.encode`d, ready for `torch.save`): the log so
+      far, the budget's counters, the steps taken and the observations the
+      next step acts on. An exception it raises propagates (a stopped job).
+    resume: a `loop_state()` tree (as saved, or decoded) to continue from,
+      instead of resetting the envs: the caller has restored the agent
+      (`load_train_state`) and the envs (`VectorEnv.set_state`) saved with
+      it.
 
   Returns:
     An `EpisodeLog`.
+
+  Raises:
+    ValueError: for a bad budget or split, or a `resume` state of another
+      budget, unit or shape.
   """
   if episodes < 1:
     raise ValueError(f'episodes must be >= 1, got {episodes}.')
@@ -93,15 +134,19 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
                        'agent that counts its updates (num_updates), got '
                        f'{num_envs} envs per run and {type(agent).__name__}.')
     return _train_updates(agent, venv, num_seeds, episodes, on_update,
-                          on_episodes, max_env_steps)
-  log = EpisodeLog(np.zeros((num_seeds, episodes)),
-                   np.zeros((num_seeds, episodes), dtype=bool),
-                   np.zeros((num_seeds, episodes), dtype=np.int64),
-                   np.zeros(num_seeds, dtype=np.int64))
-  done_count = np.zeros(num_seeds, dtype=np.int64)
+                          on_episodes, max_env_steps, on_checkpoint, resume)
   shape = (num_seeds, num_envs)
-  obs = venv.reset().reshape(shape + (-1,))
-  steps = 0
+  if resume is None:
+    log = _empty_log(num_seeds, episodes)
+    done_count = np.zeros(num_seeds, dtype=np.int64)
+    obs = venv.reset().reshape(shape + (-1,))
+    steps = 0
+  else:
+    log, counters, obs, steps = _resumed(resume, 'episodes', episodes, shape,
+                                         ('done_count',))
+    done_count = counters['done_count']
+    if max_env_steps is not None and steps >= max_env_steps:
+      return log
   while (done_count < episodes).any():
     active = done_count < episodes
     log.env_steps += active * num_envs
@@ -126,8 +171,14 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
       if newly_done.any():
         agent.freeze(newly_done)
     metrics = agent.update()
-    if metrics is not None and on_update is not None:
-      on_update(metrics, done_count.copy())
+    if metrics is not None:
+      if on_update is not None:
+        on_update(metrics, done_count.copy())
+      if on_checkpoint is not None:
+        # The state after this iteration: `next_obs` is the next step's input.
+        on_checkpoint(functools.partial(
+            _loop_state, 'episodes', episodes, log,
+            {'done_count': done_count}, next_obs, steps + 1))
     obs = next_obs
     steps += 1
     if max_env_steps is not None and steps >= max_env_steps:
@@ -135,19 +186,64 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
   return log
 
 
+def _empty_log(num_seeds, budget):
+  return EpisodeLog(np.zeros((num_seeds, budget)),
+                    np.zeros((num_seeds, budget), dtype=bool),
+                    np.zeros((num_seeds, budget), dtype=np.int64),
+                    np.zeros(num_seeds, dtype=np.int64))
+
+
+def _loop_state(unit, budget, log, counters, obs, steps):
+  """The loop's state as `on_checkpoint`'s `loop_state()` returns it."""
+  return train_state.encode({
+      'format': LOOP_FORMAT, 'budget_unit': unit, 'budget': int(budget),
+      'log': dataclasses.asdict(log), 'counters': counters,
+      'obs': obs, 'steps': int(steps)}, 'loop state')
+
+
+def _resumed(resume, unit, budget, shape, counter_names):
+  """(log, counters, obs, steps) of a `_loop_state` tree, checked against
+  this call's budget, unit and [R, B].
+
+  Raises:
+    ValueError: one line naming every difference.
+  """
+  state = train_state.decode(resume)
+  if not isinstance(state, dict) or state.get('format') != LOOP_FORMAT:
+    raise ValueError(f'resume is not a loop state (format {LOOP_FORMAT}).')
+  obs = np.asarray(state['obs'])
+  diff = [f'{what} {saved!r} (this call: {mine!r})' for what, saved, mine in (
+      ('budget_unit', state['budget_unit'], unit),
+      ('budget', state['budget'], budget),
+      ('runs x envs', tuple(obs.shape[:2]), shape),
+      ('counters', sorted(state['counters']), sorted(counter_names)))
+          if saved != mine]
+  if diff:
+    raise ValueError(f'The loop state to resume from is of another job: '
+                     f'{", ".join(diff)}.')
+  return (EpisodeLog(**state['log']), state['counters'], obs,
+          int(state['steps']))
+
+
 def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
-                   max_env_steps):
+                   max_env_steps, on_checkpoint=None, resume=None):
   """`train` with the budget counted in updates (one env per run)."""
-  log = EpisodeLog(np.zeros((num_seeds, updates)),
-                   np.zeros((num_seeds, updates), dtype=bool),
-                   np.zeros((num_seeds, updates), dtype=np.int64),
-                   np.zeros(num_seeds, dtype=np.int64))
-  filled = np.zeros(num_seeds, dtype=np.int64)  # Entries with their episode.
-  # The entries of the updates made during each run's current episode.
-  pending = [[] for _ in range(num_seeds)]
   shape = (num_seeds, 1)
-  obs = venv.reset().reshape(shape + (-1,))
-  steps = 0
+  if resume is None:
+    log = _empty_log(num_seeds, updates)
+    # Entries with their episode.
+    filled = np.zeros(num_seeds, dtype=np.int64)
+    # The entries of the updates made during each run's current episode.
+    pending = [[] for _ in range(num_seeds)]
+    obs = venv.reset().reshape(shape + (-1,))
+    steps = 0
+  else:
+    log, counters, obs, steps = _resumed(resume, 'updates', updates, shape,
+                                         ('filled', 'pending'))
+    filled = counters['filled']
+    pending = [[int(k) for k in p] for p in counters['pending']]
+    if max_env_steps is not None and steps >= max_env_steps:
+      return log
   while (filled < updates).any():
     log.env_steps += filled < updates
     next_obs, terminated, truncated, info = step(agent, venv, obs, shape)
@@ -174,8 +270,13 @@ def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
     if on_episodes is not None and rec:
       r, k = np.asarray(rec).T
       on_episodes(r, log.returns[r, k], log.success[r, k])
-    if metrics is not None and on_update is not None:
-      on_update(metrics, filled.copy())
+    if metrics is not None:
+      if on_update is not None:
+        on_update(metrics, filled.copy())
+      if on_checkpoint is not None:
+        on_checkpoint(functools.partial(
+            _loop_state, 'updates', updates, log,
+            {'filled': filled, 'pending': pending}, next_obs, steps + 1))
     obs = next_obs
     steps += 1
     if max_env_steps is not None and steps >= max_env_steps:

@@ -36,11 +36,11 @@ import hetero_suite  # noqa: E402
 from agents import loop  # noqa: E402
 from configs import tier as tier_config  # noqa: E402
 from hetero_suite import atomic  # noqa: E402
-from launch import experiment as experiment_lib  # noqa: E402
-from launch import jobs  # noqa: E402
-from launch import leaderboard  # noqa: E402
-from launch import results as results_lib  # noqa: E402
-from launch import workdir as workdir_lib  # noqa: E402
+from launch.sweep import experiment as experiment_lib  # noqa: E402
+from launch.sweep import jobs  # noqa: E402
+from launch.scoring import board_rows  # noqa: E402
+from launch.scoring import inputs as inputs_lib  # noqa: E402
+from launch.sweep import workdir as workdir_lib  # noqa: E402
 
 # One target per tier: the paper's main job's, and the ladder's first.
 TARGETS = {'paper': 'insert4/g', 'ladder': 'insert5/g'}
@@ -51,11 +51,11 @@ def reference_methods(tier):
   """The methods of `tier`'s shipped reference rows, in the board's
   order of the inputs."""
   names = []
-  for ref in leaderboard.reference_inputs():
-    path = results_lib.resolve_inputs([ref])[0]
-    _, entries, _, _ = results_lib.load_input(path)
+  for ref in board_rows.reference_inputs():
+    path = inputs_lib.resolve_inputs([ref])[0]
+    _, entries, _, _ = inputs_lib.load_input(path)
     names += [e['method'] for e in entries
-              if leaderboard.tier_of(e['target'], None) == tier]
+              if board_rows.tier_of(e['target'], None) == tier]
   return list(dict.fromkeys(names))
 
 
@@ -134,7 +134,7 @@ def main(argv):
   del argv
   out = {'target': {}, 'updates': FLAGS.updates, 'rounds': FLAGS.rounds,
          'runs': None, 'machine': None, 'command': None, 'tiers': {}}
-  from launch import machine  # pylint: disable=import-outside-toplevel
+  from launch.sweep import machine  # pylint: disable=import-outside-toplevel
   out['machine'] = machine.info()
   out['command'] = 'python -m benchmarks.cost ' + ' '.join(
       f'--{k}={v}' for k, v in (('tiers', ','.join(FLAGS.tiers)),

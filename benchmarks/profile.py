@@ -5,7 +5,7 @@
         [--config.episodes=1000]
 
 Runs one job (one target, one method, all its runs batched in one process)
-through the launcher's own path, `launch.sweep.run` with one in-process
+through the launcher's own path, `launch.sweep.driver.run` with one in-process
 worker, into a temporary workdir, with timers around the parts of the loop:
 
 - physics: `VectorEnv._step_physics` (the `mj_step` calls and the Python
@@ -55,8 +55,8 @@ import torch  # noqa: E402
 
 import hetero_suite  # noqa: E402
 from agents import loop  # noqa: E402
-from launch import jobs as jobs_lib  # noqa: E402
-from launch import sweep  # noqa: E402
+from launch.sweep import jobs as jobs_lib  # noqa: E402
+from launch.sweep import driver as sweep  # noqa: E402
 # pylint: enable=wrong-import-position
 
 _CONFIG = config_flags.DEFINE_config_file(

@@ -18,7 +18,7 @@ import tempfile
 os.environ.setdefault('MUJOCO_GL', 'egl')
 
 from configs import reacher3  # noqa: E402
-from launch import sweep  # noqa: E402
+from launch.sweep import driver as sweep  # noqa: E402
 
 NUMBERS = ('target', 'method', 'seeds', 'episodes', 'returns', 'success',
            'lengths', 'env_steps', 'updates')

@@ -87,10 +87,17 @@ def get_config(protocol=protocols.DEFAULT):
   config.num_workers = 2  # Local worker processes (2: a 2-core machine).
   # Write TensorBoard event files while training: per run, each episode's
   # return and success, each update's losses and selected source, under
-  # <workdir>/tensorboard/ (launch/tensorboard_log.py; local launcher only).
+  # <workdir>/tensorboard/ (launch/sweep/tensorboard_log.py; local launcher only).
   # Needs the extra: pip install -e '.[tensorboard]'. It changes no number:
   # a workdir made with it resumes without it, and vice versa.
   config.tensorboard = False
+  # Mid-job checkpoints: a running job writes its whole state (agent, envs,
+  # loop, records so far) to <workdir>/resume/ at an update boundary about
+  # this often, so a stop (Ctrl-C, SIGTERM, SIGKILL) loses at most this much
+  # of a job's work and the rerun continues it bit for bit
+  # (launch/sweep/resume.py; local launcher only). 0 writes none. It changes
+  # no number.
+  config.checkpoint_seconds = 60.0
   # After training, export each target's best PPO run (by deterministic
   # success on 100 fresh episodes) as a source model (configs/sources.py).
   config.export_sources = False

@@ -23,12 +23,13 @@ Each choice was made by measuring PPO alone (the search is committed in
 """
 
 from configs import base
+from configs import tiers
 
 
 def get_config(protocol=base.protocols.DEFAULT):
   config = base.get_config(protocol)
   config.name = 'ladder'
-  config.targets = 'insert5/g,insert5/g_prime,insert6/g,insert6/g_prime'
+  config.targets = ','.join(tiers.LADDER_TARGETS)
   # The paper's reacher2 G1-G4, then insert3 and insert4 on g and g'.
   config.sources = base.SOURCES + ',' + base.LADDER_SOURCES
   config.episodes = 600

@@ -4,7 +4,7 @@
 
 reacher3/g (a 3-link reacher whose goal is G1's) with the reacher2 G1-G4
 sources: PPO and apgt_a0.5 (the paper's method, transfer weight 0.5), five
-runs each (the fewest a verdict takes, `launch.stats.MIN_RUNS`), 300
+runs each (the fewest a verdict takes, `launch.scoring.stats.MIN_RUNS`), 300
 episodes per run instead of the paper's 1000: the early phase, where the
 paper's transfer helps most. It writes `workdir/quickstart/report.md` and
 `curves.png`.

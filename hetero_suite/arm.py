@@ -337,6 +337,12 @@ class ArmTask(base.Task):
     """The goal of the current episode."""
     return self._goal
 
+  @goal.setter
+  def goal(self, goal: goals_lib.Goal) -> None:
+    # For `VectorEnv.set_state`: the goal is drawn at resets only, and the
+    # model's goal (`place_goal`) is restored with it.
+    self._goal = goal
+
   @property
   def include_velocity(self) -> bool:
     return self._include_velocity

@@ -22,6 +22,12 @@ the first observation of its next episode in `obs[i]` and the last
 observation of the ended episode in `info['final_observation'][i]`; bootstrap
 a truncated episode from the latter. `info['success'][i]` says whether an
 ended episode reached the goal (False for sub-envs that go on).
+
+Mid-job checkpoints: `get_state()` returns everything the next steps and
+resets depend on (MuJoCo's integration state, the goal in the model, each
+task's RNG, the batch's buffers) as numpy and plain data, and `set_state`
+puts it into a VectorEnv built with the same arguments, after which it
+steps on bit for bit as the one that saved it (`tests/test_train_state.py`).
 """
 
 from typing import NamedTuple
@@ -34,7 +40,16 @@ from dm_control.rl import control
 import hetero_suite
 from hetero_suite import arm
 from hetero_suite import checks
+from hetero_suite import goals
 from hetero_suite import specs
+
+STATE_FORMAT = 'hetero-suite-vector-env/1'
+# All of MuJoCo's state that `mj_step` reads: time, qpos, qvel, act, the
+# constraint solver's warmstart, ctrl, applied forces, ...
+_MJ_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+# What a reset writes into the model (`ArmTask.place_goal`: the goal geom's
+# position, the insert wall's orientation), kept whole: a few rows each.
+_MODEL_FIELDS = ('geom_pos', 'body_quat')
 
 
 class _Views(NamedTuple):
@@ -284,6 +299,90 @@ class VectorEnv:
         all_qvel[i] = qvel
         all_tip[i] = tip
     return diverged
+
+  # -- mid-job checkpoints ---------------------------------------------------
+
+  def _signature(self):
+    """What a state must match to be set here."""
+    return {'task': f'{self.domain_name}/{self.task_name}',
+            'num_envs': self.num_envs, 'obs_dim': self.obs_dim,
+            'step_limit': float(self._step_limit),
+            'mj_state_size': int(mujoco.mj_stateSize(self._views[0].model,
+                                                     _MJ_STATE))}
+
+  def get_state(self):
+    """The whole state the next `step` and resets depend on.
+
+    Per sub-env: MuJoCo's integration state (`mj_getState` with
+    `mjSTATE_INTEGRATION`: time, qpos, qvel, warmstart, ctrl, ...), the
+    model fields a reset writes (the goal, the insert wall), the task's
+    RNG state and its current goal; and the batch's buffers (joints,
+    fingertip, goal, step counters, returns, observations, success).
+
+    Returns:
+      A tree of numpy arrays and plain Python data (no torch here: to save
+      it with `torch.load(weights_only=True)` in mind, pass it through
+      `agents.train_state.encode`).
+    """
+    views = self._views
+    physics = np.stack([self._mj_state(v) for v in views])
+    return dict(
+        self._signature(), format=STATE_FORMAT,
+        physics=physics,
+        model={f: np.stack([getattr(v.model, f).copy() for v in views])
+               for f in _MODEL_FIELDS},
+        task_random=[e.task.random.get_state(legacy=False)
+                     for e in self._envs],
+        task_goal=[None if e.task.goal is None else (
+            e.task.goal.name, float(e.task.goal.angle),
+            float(e.task.goal.distance)) for e in self._envs],
+        buffers={'qpos': self._qpos.copy(), 'qvel': self._qvel.copy(),
+                 'tip': self._tip.copy(), 'goal': self._goal.copy(),
+                 'steps': self._steps.copy(), 'returns': self._returns.copy(),
+                 'obs': None if self._obs is None else self._obs.copy(),
+                 'success': self.success.copy()})
+
+  @staticmethod
+  def _mj_state(views):
+    state = np.empty(mujoco.mj_stateSize(views.model, _MJ_STATE))
+    mujoco.mj_getState(views.model, views.data, state, _MJ_STATE)
+    return state
+
+  def set_state(self, state):
+    """Restores `get_state()`'s tree: the next `step` gives, bit for bit,
+    what it would have given in the env that saved it.
+
+    Raises:
+      ValueError: one line naming every difference, for a state of another
+        task, number of sub-envs, observation size or time limit.
+    """
+    if not isinstance(state, dict) or state.get('format') != STATE_FORMAT:
+      raise ValueError(f'Not a VectorEnv state (format {STATE_FORMAT}).')
+    diff = [f'{k} {state.get(k)!r} (this env: {v!r})'
+            for k, v in self._signature().items() if state.get(k) != v]
+    if diff:
+      raise ValueError(f'The VectorEnv state does not fit: '
+                       f'{", ".join(diff)}.')
+    for i, (views, env) in enumerate(zip(self._views, self._envs,
+                                         strict=True)):
+      mujoco.mj_setState(views.model, views.data,
+                         np.asarray(state['physics'][i], dtype=np.float64),
+                         _MJ_STATE)
+      for field in _MODEL_FIELDS:
+        getattr(views.model, field)[:] = state['model'][field][i]
+      env.task.random.set_state(state['task_random'][i])
+      goal = state['task_goal'][i]
+      env.task.goal = None if goal is None else goals.Goal(*goal)
+      # The positions of the restored state, as a step leaves them (for
+      # `sub_env` and renderers); `mj_step` recomputes the rest from the
+      # state itself.
+      mujoco.mj_kinematics(views.model, views.data)
+    buffers = state['buffers']
+    for name in ('qpos', 'qvel', 'tip', 'goal', 'steps', 'returns'):
+      getattr(self, f'_{name}')[:] = buffers[name]
+    self.success[:] = buffers['success']
+    obs = buffers['obs']
+    self._obs = None if obs is None else np.array(obs, dtype=np.float64)
 
   def sub_env(self, i):
     """The dm_control environment behind sub-env i (to render or inspect).

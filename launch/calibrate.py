@@ -31,8 +31,8 @@ import numpy as np
 
 import baselines
 from hetero_suite import atomic
-from launch import compare
-from launch import sweep
+from launch.scoring import compare
+from launch.sweep import driver as sweep
 
 # {protocol: {setting: overrides}}; each override is a dotted config key
 # (`ppo.norm_obs`, `budget_unit`) and its value, on top of the protocol.

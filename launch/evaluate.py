@@ -27,7 +27,7 @@ os.environ.setdefault('MUJOCO_GL', 'egl')
 from agents.evaluate import evaluate  # noqa: E402
 from agents.evaluate import load_policy  # noqa: E402
 from hetero_suite import atomic  # noqa: E402
-from launch import stats  # noqa: E402
+from launch.scoring import stats  # noqa: E402
 # pylint: enable=wrong-import-position
 
 _EPISODES = flags.DEFINE_integer('episodes', 100,

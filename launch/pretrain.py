@@ -46,9 +46,9 @@ from agents.sources import SourceModel  # noqa: E402
 from agents.sources import file_sha256  # noqa: E402
 from configs import base  # noqa: E402
 from hetero_suite import atomic  # noqa: E402
-from launch import jobs  # noqa: E402
-from launch import machine as machine_lib  # noqa: E402
-from launch import shipped  # noqa: E402
+from launch.sweep import jobs  # noqa: E402
+from launch.sweep import machine as machine_lib  # noqa: E402
+from launch.scoring import shipped  # noqa: E402
 # pylint: enable=wrong-import-position
 
 TIERS = {'paper': base.SOURCES,

@@ -10,7 +10,7 @@ command its entry recorded, restricted to that target and method, its runs
 batched into jobs as the reference's were (`job_seeds`: batched and single
 runs agree only up to float32 rounding, which a run then amplifies).
 
-Which guarantee holds depends on the machine (`launch.machine`): float32
+Which guarantee holds depends on the machine (`launch.sweep.machine`): float32
 kernels round differently per CPU instruction set (AVX2, AVX-512), so
 bits are promised only on the same CPU capability and the same torch,
 numpy, MuJoCo and dm_control. Where the entries' `machines` agree, the new
@@ -40,9 +40,10 @@ import tempfile
 from absl import app
 from absl import flags
 
-from launch import machine as machine_lib
-from launch import results as results_lib
-from launch import stats
+from launch.sweep import machine as machine_lib
+from launch.scoring import inputs as inputs_lib
+from launch.scoring import results as results_lib
+from launch.scoring import stats
 
 # What a rerun may change: when, by what and where it ran, not what it
 # measured (where it ran decides how it is judged, `judgement`).
@@ -127,7 +128,7 @@ def judgement(reference, new, judge='auto'):
   """('bits' or 'stats', the line that says why, or None).
 
   `auto`: bits where both entries' machines are known and agree on what
-  a run's bits depend on (`launch.machine.differences`), else statistics.
+  a run's bits depend on (`launch.sweep.machine.differences`), else statistics.
   """
   check_judge(judge)
   diff = '; '.join(machine_lib.differences(reference.get('machines'),
@@ -207,7 +208,7 @@ def main(argv):
   target, method = flags.FLAGS.target, flags.FLAGS.method
   try:
     check_judge(flags.FLAGS.judge)
-    path = results_lib.resolve_inputs([argv[1]])[0]
+    path = inputs_lib.resolve_inputs([argv[1]])[0]
     with open(path) as f:
       reference = entry_of(json.load(f), target, method)
     workdir = flags.FLAGS.workdir or tempfile.mkdtemp(prefix='reproduce_')
@@ -255,6 +256,6 @@ if __name__ == '__main__':
                       'temporary directory.')
   flags.DEFINE_string('judge', 'auto', 'bits: compare every number; stats: '
                       'per-phase paired intervals; auto: bits where the '
-                      'machines agree (launch.machine), else stats.')
+                      'machines agree (launch.sweep.machine), else stats.')
   flags.mark_flags_as_required(['target', 'method'])
   app.run(main)

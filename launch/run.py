@@ -1,7 +1,7 @@
 """The main job: `python -m launch.run --config=configs/insert4.py`.
 
 Kept thin on purpose (as the flax examples' main.py): flags, then one call
-into `launch.sweep.run`. Every hyperparameter lives in the config; override
+into `launch.sweep.driver.run`. Every hyperparameter lives in the config; override
 it with `--config.KEY=VALUE`.
 """
 
@@ -39,10 +39,10 @@ from ml_collections import config_flags  # noqa: E402
 # import-time INFO lines stay out of the output. The variables the user set
 # are read first: importing the suite picks a headless GL backend.
 _USER_ENV = dict(os.environ)
-from launch import export  # noqa: E402
-from launch import shipped  # noqa: E402
-from launch import sweep  # noqa: E402
-from launch import workdir as workdir_lib  # noqa: E402
+from launch.sweep import export  # noqa: E402
+from launch.scoring import shipped  # noqa: E402
+from launch.sweep import driver as sweep  # noqa: E402
+from launch.sweep import workdir as workdir_lib  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file(
     'config', None, 'Experiment config file, e.g. configs/insert4.py.',

@@ -49,8 +49,8 @@ from agents.sources import SourceModel  # noqa: E402
 from configs import protocols  # noqa: E402
 from configs import base  # noqa: E402
 from hetero_suite import atomic  # noqa: E402
-from launch import shipped  # noqa: E402
-from launch import stats  # noqa: E402
+from launch.scoring import shipped  # noqa: E402
+from launch.scoring import critic_fit  # noqa: E402
 # pylint: enable=wrong-import-position
 
 _TARGET_WORKDIRS = flags.DEFINE_list(
@@ -134,15 +134,15 @@ def own_quality(agent, task_id, time_limit, episodes, envs, eval_episodes,
   if not cfg.bootstrap_truncation:  # Then its critic saw the limit as final.
     roll['terminated'] |= truncated
     truncated = np.zeros_like(truncated)
-  returns = stats.returns_to_go(roll['rewards'], roll['terminated'], truncated,
+  returns = critic_fit.returns_to_go(roll['rewards'], roll['terminated'], truncated,
                           roll['final_values'], cfg.gamma)
   keep = np.isfinite(returns)
   ends = roll['terminated'] | truncated
-  ev = stats.explained_variance(returns[keep], roll['values'][keep])
+  ev = critic_fit.explained_variance(returns[keep], roll['values'][keep])
   return {'deterministic_success': float(success[0]),
           'deterministic_return': float(mean_return[0]),
           'eval_episodes': eval_episodes,
-          'critic_rmse': stats.rmse(returns[keep], roll['values'][keep]),
+          'critic_rmse': critic_fit.rmse(returns[keep], roll['values'][keep]),
           'critic_explained_variance': ev if np.isfinite(ev) else None,
           'episodes': int(ends.sum()), 'states': int(keep.sum()),
           'gamma': cfg.gamma, 'time_limit': time_limit,
@@ -245,8 +245,8 @@ def target_quality(source_id, path, protocol, workdirs, cache):
       for rule in CONSTANT_INPUTS:
         sees = model.with_constant_inputs(rule)
         rhos.setdefault(target, {r: [] for r in CONSTANT_INPUTS})[rule] += [
-            stats.spearman(sees.value(states), v_t) for states, v_t in runs]
-  return {t: {r: stats.summarise(c) for r, c in per_rule.items()}
+            critic_fit.spearman(sees.value(states), v_t) for states, v_t in runs]
+  return {t: {r: critic_fit.summarise(c) for r, c in per_rule.items()}
           for t, per_rule in rhos.items()}, used
 
 

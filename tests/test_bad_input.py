@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import hetero_suite
-from launch import methods
+from launch.sweep import methods
 from tests.test_launch import ROOT
 
 

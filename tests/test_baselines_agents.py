@@ -32,7 +32,7 @@ from agents.kickstart import learning as kick_learning
 from agents.normalizer import RunningNormalizer
 from agents.sources import SourceModel
 from configs import base
-from launch import methods
+from launch.sweep import methods
 from tests.test_readme import markdown_modules
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -664,11 +664,12 @@ def test_kickstart_source_constants(monkeypatch):
 def test_kickstart_section_resumes_an_older_workdir():
   # A workdir written before kickstart had `source_constants` resumes: it
   # ran at the models' own rule, the default.
-  from launch import workdir as workdir_lib  # pylint: disable=import-outside-toplevel
+  from launch.scoring import settings  # pylint: disable=import-outside-toplevel
+  from launch.sweep import workdir as workdir_lib  # pylint: disable=import-outside-toplevel
   new = workdir_lib.plain(base.get_config())
   old = json.loads(json.dumps(new))
   del old['kickstart']['source_constants']
-  result = workdir_lib._result_config  # pylint: disable=protected-access
+  result = settings.result_config
   assert result(old) == result(new)
   new['kickstart']['source_constants'] = 'mean'
   assert result(old) != result(new)

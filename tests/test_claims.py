@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from launch import claims
-from launch import effects
-from launch import results as results_lib
-from launch import stats
+from launch.scoring import claims
+from launch.scoring import effects
+from launch.scoring import inputs as inputs_lib
+from launch.scoring import stats
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -142,7 +142,7 @@ def test_cli_judges_one_table_and_refuses_unpaired_seeds(tmp_path):
   assert (tmp_path / 'claims.md').read_text().startswith(
       'Protocol: paper; bootstrap: paired.')
   # reacher3's PPO as if it had run seeds 20-39: no pair for the others.
-  path = results_lib.reference_path('reacher3', 'paper')
+  path = inputs_lib.reference_path('reacher3', 'paper')
   with open(path) as f:
     report = json.load(f)
   for r in report['results']:

@@ -6,9 +6,10 @@ import os
 
 import pytest
 
-from launch import claims
-from launch import input_rules
-from launch import results as results_lib
+from launch.scoring import claims
+from launch import input_rules as input_rules_cmd
+from launch.scoring import input_rules
+from launch.scoring import inputs as inputs_lib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -71,7 +72,7 @@ def test_study_reports_selection_and_gains_per_rule():
   assert clip['tables']['III']['end'] == pytest.approx((0.25, 0.25, 0.25))
   assert data['score']['mean'] == {'targets_above_half': 0,
                                    'mean_share': pytest.approx(0.2)}
-  text = input_rules.markdown(data)
+  text = input_rules_cmd.markdown(data)
   assert 'Chosen rule: **clip**' in text
   assert '| insert4/g | 0.90 · +0.25 [+0.25, +0.25]' in text
   # A table's share is its four targets' mean (0.9 each: 0.90).
@@ -185,8 +186,8 @@ def test_the_committed_study_passes_its_checks_and_gives_its_json():
   # The config check ran: every entry on both sides records its command.
   for rule in ('clip', 'mean', 'centre'):
     for name in os.listdir(os.path.join(study, rule)):
-      _, own, _, _ = results_lib.load_input(os.path.join(study, rule, name))
+      _, own, _, _ = inputs_lib.load_input(os.path.join(study, rule, name))
       assert all(r['commands'] for r in own)
-      _, ref, _, _ = results_lib.load_input(results_lib.reference_path(
+      _, ref, _, _ = inputs_lib.load_input(inputs_lib.reference_path(
           name[:-len('.json')], own[0]['protocol']))
       assert all(r['commands'] for r in ref if r['method'] == 'ppo')

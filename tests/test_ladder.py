@@ -7,9 +7,9 @@ import pytest
 
 import baselines
 from configs import ladder
-from launch import experiment
-from launch import methods as methods_lib
-from launch import workdir as workdir_lib
+from launch.sweep import experiment
+from launch.sweep import methods as methods_lib
+from launch.sweep import workdir as workdir_lib
 
 
 @pytest.mark.parametrize('protocol', ['paper', 'gae'])

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from configs import reacher3
-from launch import experiment
-from launch import sweep
-from launch import workdir as workdir_lib
+from launch.sweep import experiment
+from launch.sweep import driver as sweep
+from launch.scoring import settings
+from launch.sweep import workdir as workdir_lib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -260,7 +261,7 @@ def test_a_workdir_made_before_the_newer_keys_still_resumes():
   new = workdir_lib.plain(reacher3.get_config())
   old = json.loads(json.dumps(new))
   changed_on_purpose = {'protocol', 'apgt', 'ptf', 'ppo'}
-  for key, value in workdir_lib._LEGACY.items():  # pylint: disable=protected-access
+  for key, value in settings.LEGACY.items():
     if key in changed_on_purpose:
       continue
     if isinstance(value, dict):
@@ -272,7 +273,7 @@ def test_a_workdir_made_before_the_newer_keys_still_resumes():
       old.pop(key)
   old['ppo'].pop('loop')
   old['ppo'].pop('policy_head')
-  result = workdir_lib._result_config  # pylint: disable=protected-access
+  result = settings.result_config
   assert result(old) == result(new)
 
 

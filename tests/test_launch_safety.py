@@ -13,8 +13,8 @@ import time
 import pytest
 
 import baselines
-from launch import report
-from launch import sweep
+from launch.scoring import report
+from launch.sweep import driver as sweep
 from tests.test_launch import ROOT, _cli, _report, _scores, _tiny
 
 
@@ -152,7 +152,7 @@ def test_one_sweep_per_workdir_and_no_stale_lock(tmp_path):
   workdir.mkdir()
   holder = subprocess.Popen(
       [sys.executable, '-c', 'import sys, time\n'
-       'from launch import workdir\n'
+       'from launch.sweep import workdir\n'
        f'lock = workdir.Lock({str(workdir)!r}).__enter__()\n'
        'print("locked", flush=True)\ntime.sleep(120)'],
       cwd=ROOT, stdout=subprocess.PIPE, text=True)

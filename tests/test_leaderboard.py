@@ -11,13 +11,16 @@ import sys
 import numpy as np
 import pytest
 
-from launch import leaderboard
-from launch import stats
+from launch.scoring import board as board_lib
+from launch.scoring import board_render
+from launch.scoring import board_rows
+from launch.scoring import improvement
+from launch.scoring import stats
 from tests.test_launch import ROOT
 from tests.test_readme import markdown_modules
 
 LADDER = ('insert5/g', 'insert5/g_prime', 'insert6/g', 'insert6/g_prime')
-PAPER = leaderboard.paper_targets()
+PAPER = board_rows.paper_targets()
 BUDGET = {'paper': 1000, 'ladder': 600}
 REPS = 2000  # Enough for these tests' made-up data.
 
@@ -99,10 +102,10 @@ def test_paired_difference_refuses_runs_that_do_not_pair():
 
 def test_probability_of_improvement_hand_worked():
   # x = [1, 1] against y = [1, 0]: ties half, so (.5 + 1 + .5 + 1) / 4.
-  p, lo, hi = stats.probability_of_improvement([[1, 1]], [[1, 0]], reps=500)
+  p, lo, hi = improvement.probability_of_improvement([[1, 1]], [[1, 0]], reps=500)
   assert p == pytest.approx(0.75) and lo <= p <= hi
   # Averaged over tasks: 1 on the first, 0 on the second.
-  p, _, _ = stats.probability_of_improvement([[1, 1], [0, 0]],
+  p, _, _ = improvement.probability_of_improvement([[1, 1], [0, 0]],
                                              [[0, 0], [1, 1]], reps=10)
   assert p == pytest.approx(0.5)
 
@@ -113,8 +116,8 @@ def test_probability_of_improvement_resamples_as_brute_force():
   rng = np.random.default_rng(3)
   x, y = rng.random(7), rng.random(5).round(1)
   wins = (x[:, None] > y[None]) + 0.5 * (x[:, None] == y[None])
-  counts_x = stats._resample_counts(rng, 7, 50)  # pylint: disable=protected-access
-  counts_y = stats._resample_counts(rng, 5, 50)  # pylint: disable=protected-access
+  counts_x = improvement._resample_counts(rng, 7, 50)  # pylint: disable=protected-access
+  counts_y = improvement._resample_counts(rng, 5, 50)  # pylint: disable=protected-access
   fast = ((counts_x @ wins) * counts_y).sum(1) / 35
   for k in range(50):
     rx, ry = np.repeat(x, counts_x[k]), np.repeat(y, counts_y[k])
@@ -127,9 +130,9 @@ def test_profile_and_its_band_hand_worked():
   taus = [0.0, 0.25, 0.5]
   runs = [[0.1, 0.3, 0.6, 0.6], [0.5] * 4]
   # Task 1: 4, 3, 2 of 4 runs above; task 2: 4, 4, 0 of 4.
-  assert stats.performance_profile(runs, taus).tolist() == pytest.approx(
+  assert improvement.performance_profile(runs, taus).tolist() == pytest.approx(
       [1.0, 0.875, 0.25])
-  lo, hi = stats.performance_profile_band(runs, taus, reps=500)
+  lo, hi = improvement.performance_profile_band(runs, taus, reps=500)
   # Within each task, a resample of task 1's 4 runs has k above tau with k
   # binomial (4, p) and task 2's fraction is fixed, so the band's value is
   # (k / 4 + task 2's) / 2. At tau 0: 1 in every resample. At 0.25 (p =
@@ -150,7 +153,7 @@ def _groups(scores, seeds=None):
   rows = [{'method': m} for m in scores]
   seeds = seeds or {m: [list(range(len(t))) for t in s]
                     for m, s in scores.items()}
-  n = leaderboard.assign_groups(rows, scores, seeds, reps=REPS)
+  n = board_lib.assign_groups(rows, scores, seeds, reps=REPS)
   return [r['group'] for r in rows], n, rows
 
 
@@ -196,7 +199,7 @@ def test_an_entry_of_too_few_runs_is_never_a_group_of_its_own():
   seeds = {'a': [list(range(20))] * 2, 'one': [[0]] * 2,
            'b': [list(range(20))] * 2}
   rows = [{'method': m} for m in ('a', 'one', 'b')]
-  groups = leaderboard.assign_groups(rows, scores, seeds, reps=REPS)
+  groups = board_lib.assign_groups(rows, scores, seeds, reps=REPS)
   assert [r['group'] for r in rows] == [1, None, 1]
   assert groups == 1
   assert rows[1]['vs_leader'] is None and 'fewer than the 5' in (
@@ -206,19 +209,19 @@ def test_an_entry_of_too_few_runs_is_never_a_group_of_its_own():
   # group of its own; guarded, neither is grouped.
   scores.update(x=[np.array([0.80])] * 2)
   seeds.update(x=[[0]] * 2)
-  old = leaderboard.stats.MIN_RUNS
-  leaderboard.stats.MIN_RUNS = 1
+  old = board_lib.stats.MIN_RUNS
+  board_lib.stats.MIN_RUNS = 1
   try:
     unguarded = [{'method': m} for m in ('x', 'one')]
-    leaderboard.assign_groups(unguarded, scores, seeds, reps=REPS)
+    board_lib.assign_groups(unguarded, scores, seeds, reps=REPS)
   finally:
-    leaderboard.stats.MIN_RUNS = old
+    board_lib.stats.MIN_RUNS = old
   assert [r['group'] for r in unguarded] == [1, 2]
   assert unguarded[1]['vs_leader'] == pytest.approx([0.01] * 3)
   guarded = [{'method': m} for m in ('x', 'one')]
-  assert leaderboard.assign_groups(guarded, scores, seeds, reps=REPS) == 0
+  assert board_lib.assign_groups(guarded, scores, seeds, reps=REPS) == 0
   assert [r['group'] for r in guarded] == [None, None]
-  assert leaderboard._diff_cell(rows[1]).startswith('ungrouped: 1 run(s)')  # pylint: disable=protected-access
+  assert board_render._diff_cell(rows[1]).startswith('ungrouped: 1 run(s)')  # pylint: disable=protected-access
 
 
 def test_disjoint_intervals_are_groups_and_seeds_that_do_not_pair_unpaired():
@@ -236,7 +239,7 @@ def test_ranks_groups_and_improvement(tmp_path):
   path = _report(tmp_path / 'r.json', {
       'best': _twenty(0.85, 0.05), 'good': _twenty(0.84, 0.05),
       'low': _twenty(0.1, 0.05), 'half': _twenty(0.5, 0.05)})
-  (board,) = leaderboard.build([path], reps=REPS)
+  (board,) = board_lib.build([path], reps=REPS)
   assert board['tier'] == 'ladder' and board['protocol'] == 'paper'
   assert [r['method'] for r in board['rows']] == ['best', 'good', 'half',
                                                   'low']
@@ -260,7 +263,7 @@ def test_a_tier_is_its_targets_whatever_the_experiment(tmp_path):
   refs = _report(tmp_path / 'ref.json', {'ppo': _twenty(0.3)})
   mine = _report(tmp_path / 'mine.json', {'heldout:Agent': _twenty(0.5)},
                  experiment='my_heldout_config')
-  (board,) = leaderboard.build([refs, mine], reference=[True, False],
+  (board,) = board_lib.build([refs, mine], reference=[True, False],
                                reps=REPS)
   assert board['tier'] == 'ladder'
   assert [r['method'] for r in board['rows']] == ['heldout:Agent', 'ppo']
@@ -277,13 +280,13 @@ def test_one_method_from_four_experiments_is_one_row(tmp_path):
     mine.append(_report(tmp_path / f'shaping_{experiment}.json',
                         {'heldout:Shaping': _twenty(0.8)}, experiment,
                         targets))
-  (board,) = leaderboard.build(refs + mine, reference=[True] * 4 + [False] * 4,
+  (board,) = board_lib.build(refs + mine, reference=[True] * 4 + [False] * 4,
                                reps=REPS)
   assert board['tier'] == 'paper' and not board['unranked']
   assert [(r['method'], r['runs']) for r in board['rows']] == [
       ('heldout:Shaping', 160), ('ppo', 160)]
   # Labelled as the user asks.
-  boards = leaderboard.build(refs + mine, names=['S'] * 4,
+  boards = board_lib.build(refs + mine, names=['S'] * 4,
                              reference=[True] * 4 + [False] * 4, reps=REPS)
   assert boards[0]['rows'][0]['method'] == 'S'
 
@@ -291,7 +294,7 @@ def test_one_method_from_four_experiments_is_one_row(tmp_path):
 def test_a_one_run_entry_is_refused_naming_the_way_forward(tmp_path):
   refs = _report(tmp_path / 'ref.json', {'ppo': _twenty(0.3)})
   one = _report(tmp_path / 'one.json', {'mine:Agent': [0.9]}, episodes=10)
-  (board,) = leaderboard.build([refs, one], reference=[True, False],
+  (board,) = board_lib.build([refs, one], reference=[True, False],
                                reps=REPS)
   assert [r['method'] for r in board['rows']] == ['ppo']
   why = board['unranked']['mine:Agent']
@@ -300,13 +303,13 @@ def test_a_one_run_entry_is_refused_naming_the_way_forward(tmp_path):
   assert why['command'].startswith(
       'python -m launch.run --config=configs/tier.py:ladder '
       '--config.methods=mine:Agent')
-  summary = leaderboard.summary([board])
+  summary = board_render.summary([board])
   assert 'mine:Agent: not ranked: not at the reference budget' in summary
   # An explicit flag ranks it anyway, and the board says so.
-  (board,) = leaderboard.build([refs, one], reference=[True, False],
+  (board,) = board_lib.build([refs, one], reference=[True, False],
                                budget_check=False, reps=REPS)
   assert [r['method'] for r in board['rows']] == ['mine:Agent', 'ppo']
-  assert 'budget check is OFF' in leaderboard.markdown([board])
+  assert 'budget check is OFF' in board_render.markdown([board])
 
 
 def test_incomplete_and_mixed_rows_are_refused(tmp_path):
@@ -315,25 +318,25 @@ def test_incomplete_and_mixed_rows_are_refused(tmp_path):
                  targets=LADDER[:2], config={'ppo': {'lr': 1e-3}})
   rest = _report(tmp_path / 'c.json', {'mine': _twenty(0.9)},
                  targets=LADDER[2:], config={'ppo': {'lr': 3e-4}})
-  (board,) = leaderboard.build([refs, part], reference=[True, False],
+  (board,) = board_lib.build([refs, part], reference=[True, False],
                                reps=REPS)
   assert board['unranked']['mine']['why'] == (
       'on 2 of 4 targets (missing insert6/g, insert6/g_prime)')
-  (board,) = leaderboard.build([refs, part, rest],
+  (board,) = board_lib.build([refs, part, rest],
                                reference=[True, False, False], reps=REPS)
   assert board['unranked']['mine']['why'] == (
       'mixes settings across its inputs (ppo differ)')
-  assert 'mine (not ranked: mixes settings' in leaderboard.markdown([board])
+  assert 'mine (not ranked: mixes settings' in board_render.markdown([board])
 
 
 def test_a_users_ppo_beside_the_references_and_duplicates(tmp_path):
   refs = _report(tmp_path / 'a.json', {'ppo': _twenty(0.5)})
   mine = _report(tmp_path / 'b.json', {'ppo': _twenty(0.6)})
-  (board,) = leaderboard.build([refs, mine], reference=[True, False],
+  (board,) = board_lib.build([refs, mine], reference=[True, False],
                                reps=REPS)
   assert {r['method'] for r in board['rows']} == {'ppo', 'ppo (yours)'}
   with pytest.raises(ValueError, match='comes from two inputs.*--names'):
-    leaderboard.build([mine, mine], reference=[False, False], reps=REPS)
+    board_lib.build([mine, mine], reference=[False, False], reps=REPS)
 
 
 # -- the CLI, from a user's own folder -----------------------------------------

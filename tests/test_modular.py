@@ -23,6 +23,7 @@ from agents.ppo import PPOConfig
 from agents.sources import SourceModel
 from agents.sources import file_sha256
 from tests.test_modular_nets import reference
+from launch.scoring import shipped
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
@@ -428,7 +429,7 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
   assert len(rows[shaping]['source_sha256']) == 8
   assert len(rows['modular_finetune_smp']['source_sha256']) == 8
   # The pretrained network it started from, by SHA-256, as models.json has it.
-  index = pretrain.read_index(pretrain.default_directory())
+  index = pretrain.read_index(shipped.PRETRAINED_DIR)
   assert rows['modular_finetune_smp']['pretrained_sha256'] == {
       'ladder_smp.pt': index['ladder_smp.pt']['sha256']}
   assert 'pretrained_sha256' not in rows[ppo]
@@ -437,12 +438,12 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
 
 
 def test_the_shipped_pretrained_models_are_what_models_json_says():
-  directory = pretrain.default_directory()
+  directory = shipped.PRETRAINED_DIR
   index = pretrain.read_index(directory)
   assert sorted(index) == ['ladder_smp.pt', 'ladder_smp_ppo.pt',
                            'ladder_transformer.pt', 'paper_smp.pt',
                            'paper_transformer.pt']
-  shipped = {t: file_sha256(baselines.source_path(t))
+  source_sha = {t: file_sha256(baselines.source_path(t))
              for t in ('reacher2/G1', 'reacher2/G2', 'reacher2/G3',
                        'reacher2/G4', 'insert3/g', 'insert3/g_prime',
                        'insert4/g', 'insert4/g_prime')}
@@ -455,7 +456,7 @@ def test_the_shipped_pretrained_models_are_what_models_json_says():
     assert len(tasks) == (8 if name.startswith('ladder') else 4)
     for t in entry['trained_on']:
       # Distilled from the shipped source models; route (b) read none.
-      want = None if entry['route'] == 'ppo' else shipped[t['task']]
+      want = None if entry['route'] == 'ppo' else source_sha[t['task']]
       assert t['source_sha256'] == want, (name, t)
     assert entry['route'] == ('ppo' if name.endswith('_ppo.pt')
                               else 'distill')

@@ -16,10 +16,11 @@ from agents import architectures
 from agents.normalizer import FeatureNormalizer
 from agents.normalizer import RunningNormalizer
 from configs import tier as tier_config
-from launch import experiment as experiment_lib
-from launch import leaderboard
-from launch import methods
-from launch import names
+from launch.sweep import experiment as experiment_lib
+from launch.scoring import board as board_lib
+from launch.scoring import board_render
+from launch.sweep import methods
+from launch.scoring import names
 from tests.test_leaderboard import LADDER
 from tests.test_leaderboard import _report
 from tests.test_leaderboard import _twenty
@@ -162,7 +163,7 @@ def test_the_board_judges_each_row_against_ppo_on_its_network(tmp_path):
            'apgt_a0.5@smp': 0.15, 'ppo@mlp_featnorm': 0.03}
   finals = {m: _twenty(0.4 + d) for m, d in shift.items()}
   path = _report(tmp_path / 'r.json', finals)
-  board = leaderboard.build([path], reference=[True])[0]
+  board = board_lib.build([path], reference=[True])[0]
   rows = {r['method']: r for r in board['rows']}
   same = rows['apgt_a0.5@smp']['vs_same_network']
   assert same['reference'] == 'ppo_smp' and same['paired']
@@ -174,7 +175,7 @@ def test_the_board_judges_each_row_against_ppo_on_its_network(tmp_path):
   # PPO on a network is that network's reference; its own cell says so.
   for m in ('ppo', 'ppo_smp', 'ppo@mlp_featnorm'):
     assert rows[m]['vs_same_network'] is None
-  text = leaderboard.markdown([board])
+  text = board_render.markdown([board])
   assert '-0.050 [-0.050, -0.050] vs ppo_smp' in text
   assert '| reference |' in text
   assert rows['apgt_a0.5@smp']['network'] == 'smp'
@@ -182,28 +183,28 @@ def test_the_board_judges_each_row_against_ppo_on_its_network(tmp_path):
 
 def test_the_board_says_why_weight_surgery_has_no_modular_row(tmp_path):
   finals = {m: _twenty(0.5) for m in ('ppo', 'finetune', 'ppo_smp')}
-  board = leaderboard.build([_report(tmp_path / 'r.json', finals)],
+  board = board_lib.build([_report(tmp_path / 'r.json', finals)],
                             reference=[True])[0]
-  text = leaderboard.markdown([board])
+  text = board_render.markdown([board])
   assert 'No row of finetune on smp: it transplants' in text
   # Without a modular row there is nothing to explain.
   finals = {m: _twenty(0.5) for m in ('ppo', 'finetune')}
-  board = leaderboard.build([_report(tmp_path / 's.json', finals)],
+  board = board_lib.build([_report(tmp_path / 's.json', finals)],
                             reference=[True])[0]
-  assert 'No row of finetune' not in leaderboard.markdown([board])
+  assert 'No row of finetune' not in board_render.markdown([board])
 
 
 def test_cost_ratio_and_pareto_front(tmp_path):
   path = tmp_path / 'cost.json'
   path.write_text(json.dumps({'tiers': {'ladder': {
       'ppo': {'ratio': 1.0}, 'ppo_smp': {'ratio': 6.5}}}}))
-  assert leaderboard.cost_ratio('ladder', 'ppo_smp', str(path)) == 6.5
-  assert leaderboard.cost_ratio('ladder', 'shaping', str(path)) is None
-  assert leaderboard.cost_ratio('paper', 'ppo', str(path)) is None
+  assert board_lib.cost_ratio('ladder', 'ppo_smp', str(path)) == 6.5
+  assert board_lib.cost_ratio('ladder', 'shaping', str(path)) is None
+  assert board_lib.cost_ratio('paper', 'ppo', str(path)) is None
   # (cost, success): the cheapest is on the front; a dearer and worse one
   # is not; a dearer and better one is; a tie in cost keeps the better.
   points = [(1.0, 0.3), (2.0, 0.2), (3.0, 0.5), (3.0, 0.4), (10.0, 0.6)]
-  assert leaderboard.pareto_front(points) == [0, 2, 4]
+  assert board_lib.pareto_front(points) == [0, 2, 4]
 
 
 def test_a_plugged_in_network_gets_its_own_row_and_command(tmp_path):
@@ -256,7 +257,7 @@ def test_a_plugged_in_network_gets_its_own_row_and_command(tmp_path):
 
 
 def test_like_for_like_judges_a_network_against_both_ppos():
-  from launch import compare  # pylint: disable=import-outside-toplevel
+  from launch.scoring import compare  # pylint: disable=import-outside-toplevel
   hint = compare.like_for_like(
       'python -m launch.run --config=configs/tier.py:ladder '
       '--config.ppo.architecture=mynet:DeepSets --config.methods=ppo '
@@ -277,7 +278,7 @@ def test_like_for_like_judges_a_network_against_both_ppos():
 
 
 def test_claims_judge_the_transfer_claim_on_smp_against_ppo_smp():
-  from launch import claims  # pylint: disable=import-outside-toplevel
+  from launch.scoring import claims  # pylint: disable=import-outside-toplevel
   from tests.test_claims import _results  # pylint: disable=import-outside-toplevel
   # The MLP rows: apgt level with PPO. On smp: apgt_a0.25@smp 0.2 ahead of
   # ppo_smp, apgt_a0.5@smp 0.2 behind it; ppo_smp itself far above MLP PPO,

@@ -14,8 +14,8 @@ from agents import architectures
 from agents import contract
 from agents import networks
 from agents.ppo import PPOConfig
-from launch import experiment
-from launch import sweep
+from launch.sweep import experiment
+from launch.sweep import driver as sweep
 from tests.test_launch import ROOT, _tiny
 
 # reacher3/g: 11 observation dims, 3 actions.

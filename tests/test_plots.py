@@ -4,7 +4,9 @@ per method in every figure, one legend, and a figure that stays compact."""
 import numpy as np
 from PIL import Image
 
-from launch import plots
+from launch.scoring import plots
+
+from launch.scoring import selection_plot
 
 METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1', 'ptf',
            'finetune', 'kickstart', 'source_policy', 'distill')
@@ -80,11 +82,11 @@ def test_selection_shares_are_drawn_on_zero_to_one(tmp_path):
   shares = np.full((50, 4), 0.25)
   selection = {(t, m): (['G1', 'G2', 'G3', 'G4'], shares)
                for t in TARGETS[:2] for m in ('apgt_a0.5', 'ptf')}
-  fig = plots.selection_figure(selection)
+  fig = selection_plot.selection_figure(selection)
   drawn = [ax for ax in fig.axes if ax.axison]
   assert len(drawn) == 4 and all(ax.get_ylim() == (0, 1) for ax in drawn)
   plots.pyplot().close(fig)
-  plots.plot_selection(selection, str(tmp_path / 'selection.png'))
+  selection_plot.plot_selection(selection, str(tmp_path / 'selection.png'))
   assert (tmp_path / 'selection.png').exists()
 
 

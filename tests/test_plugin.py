@@ -15,11 +15,11 @@ import agents
 import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
-from launch import experiment
-from launch import compare
-from launch import jobs
-from launch import stats
-from launch import sweep
+from launch.sweep import experiment
+from launch.scoring import compare
+from launch.sweep import jobs
+from launch.scoring import stats
+from launch.sweep import driver as sweep
 from tests.test_launch import ROOT, _report, _tiny
 from tests.test_readme import markdown_modules
 

@@ -8,7 +8,7 @@ import io
 
 import pytest
 
-from launch import progress as progress_lib
+from launch.sweep import progress as progress_lib
 
 Job = collections.namedtuple('Job', 'key seeds')
 

@@ -9,8 +9,8 @@ import pytest
 
 from configs import insert4
 from configs import protocols
-from launch import compare
-from launch import experiment
+from launch.scoring import compare
+from launch.sweep import experiment
 from tests.test_launch import ROOT, _cli
 
 

@@ -14,44 +14,46 @@ import pytest
 import baselines
 from hetero_suite import goals
 from hetero_suite import headless
-from launch import compare
-from launch import progress
-from launch import report
-from launch import results
+from launch.scoring import compare
+from launch.sweep import progress
+from launch import report as report_cmd
+from launch.scoring import report
+from launch.scoring import inputs as inputs_lib
+from launch.scoring import results
 from tests.test_launch import ROOT
 
 
 def test_reference_names_resolve_under_the_workdir_protocol():
   scores = baselines.SCORES_DIR
-  assert results.reference_path('reacher3', 'paper') == os.path.join(
+  assert inputs_lib.reference_path('reacher3', 'paper') == os.path.join(
       scores, 'paper_protocol', 'reacher3.json')
-  assert results.reference_path('reacher3', 'gae') == os.path.join(
+  assert inputs_lib.reference_path('reacher3', 'gae') == os.path.join(
       scores, 'reacher3.json')
-  assert results.reference_path('ladder', 'paper') == os.path.join(
+  assert inputs_lib.reference_path('ladder', 'paper') == os.path.join(
       scores, 'ladder.json')
-  assert results.reference_path('ladder', 'gae') == os.path.join(
+  assert inputs_lib.reference_path('ladder', 'gae') == os.path.join(
       scores, 'ladder_gae.json')
   # A full name wins whatever the protocol; no protocol: the default.
-  assert results.reference_path('paper_protocol/insert4', 'gae').endswith(
+  assert inputs_lib.reference_path('paper_protocol/insert4', 'gae').endswith(
       os.path.join('paper_protocol', 'insert4.json'))
-  assert results.reference_path('insert4').endswith(
+  assert inputs_lib.reference_path('insert4').endswith(
       os.path.join('paper_protocol', 'insert4.json'))
-  assert 'paper_protocol/insert4' in results.reference_names()
+  assert 'paper_protocol/insert4' in inputs_lib.reference_names()
   with pytest.raises(ValueError, match='No reference scores ref:nope; valid: '
                      'ref:insert3, '):
-    results.reference_path('nope', 'paper')
+    inputs_lib.reference_path('nope', 'paper')
 
 
 def test_labels_are_the_shortest_unique_tails():
-  assert results.labels(['workdir/kickstart/', '/x/scores/paper_protocol/'
+  assert inputs_lib.labels(['workdir/kickstart/', '/x/scores/paper_protocol/'
                          'reacher3.json']) == ['kickstart', 'reacher3']
-  assert results.labels(['a/x/run', 'b/x/run']) == ['a/x/run', 'b/x/run']
-  assert results.labels(['a/x/run', 'b/y/run']) == ['x/run', 'y/run']
-  assert results.labels(['p', 'q'], ['mine', 'ref']) == ['mine', 'ref']
+  assert inputs_lib.labels(['a/x/run', 'b/x/run']) == ['a/x/run', 'b/x/run']
+  assert inputs_lib.labels(['a/x/run', 'b/y/run']) == ['x/run', 'y/run']
+  assert inputs_lib.labels(['p', 'q'], ['mine', 'ref']) == ['mine', 'ref']
   with pytest.raises(ValueError, match='distinct labels'):
-    results.labels(['p', 'q'], ['same', 'same'])
+    inputs_lib.labels(['p', 'q'], ['same', 'same'])
   with pytest.raises(ValueError, match='2 names for 1 inputs'):
-    results.labels(['p'], ['a', 'b'])
+    inputs_lib.labels(['p'], ['a', 'b'])
 
 
 def test_right_sources_are_those_nearest_the_target_goal():
@@ -159,8 +161,8 @@ def test_a_file_that_is_no_report_is_named_without_out():
 
 
 def test_the_reference_listing_says_what_each_short_name_means():
-  lines = {line.split()[0]: line for line in report.reference_listing()}
-  assert set(lines) == {f'ref:{n}' for n in results.reference_names()}
+  lines = {line.split()[0]: line for line in report_cmd.reference_listing()}
+  assert set(lines) == {f'ref:{n}' for n in inputs_lib.reference_names()}
   # A short name is the GAE file, and the paper protocol's beside a
   # paper-protocol workdir (the default).
   assert 'gae protocol' in lines['ref:insert4']

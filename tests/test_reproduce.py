@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from launch import machine
+from launch.sweep import machine
 from launch import reproduce
 from tests.test_launch import ROOT, _cli, _report
 

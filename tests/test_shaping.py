@@ -11,7 +11,7 @@ import agents
 from agents import loop
 from agents.shaping import learning
 from configs import base
-from launch import methods
+from launch.sweep import methods
 from tests.test_baselines_agents import SMALL
 from tests.test_baselines_agents import _info
 from tests.test_baselines_agents import _setup

@@ -20,7 +20,7 @@ from agents.ptf.agent import PTFOptions
 from agents.sources import CONSTANT_INPUTS
 from agents.sources import SourceModel
 from launch import sources_quality as sq
-from launch import stats
+from launch.scoring import critic_fit
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -125,7 +125,7 @@ def test_returns_to_go_hand_worked():
   truncated[4, 0] = truncated[1, 1] = True
   final_values = np.full((6, 2), nan)  # Read only where truncated.
   final_values[4, 0], final_values[1, 1] = 10.0, -4.0
-  g = stats.returns_to_go(rewards, terminated, truncated, final_values, 0.5)
+  g = critic_fit.returns_to_go(rewards, terminated, truncated, final_values, 0.5)
   # G2 = 1, G1 = 1 + 0.5 * 1, G0 = 1 + 0.5 * 1.5; G4 = 1 + 0.5 * 10,
   # G3 = 1 + 0.5 * 6; env 1: G0 = 2, G1 = 0 + 0.5 * -4.
   np.testing.assert_array_equal(g[:, 0], [1.75, 1.5, 1.0, 4.0, 6.0, nan])
@@ -135,22 +135,22 @@ def test_returns_to_go_hand_worked():
 def test_explained_variance_and_rmse():
   returns = [1.0, 2.0, 3.0, 4.0]
   # G - V = (0, 0, 0, -1): Var 0.1875 against Var(G) = 1.25.
-  assert stats.explained_variance(returns, [1, 2, 3, 5]) == pytest.approx(0.85)
-  assert stats.rmse(returns, [1, 2, 3, 5]) == pytest.approx(0.5)
+  assert critic_fit.explained_variance(returns, [1, 2, 3, 5]) == pytest.approx(0.85)
+  assert critic_fit.rmse(returns, [1, 2, 3, 5]) == pytest.approx(0.5)
   # A constant offset: every bit of variance explained, RMSE the offset.
-  assert stats.explained_variance(returns, [3, 4, 5, 6]) == pytest.approx(1.0)
-  assert stats.rmse(returns, [3, 4, 5, 6]) == pytest.approx(2.0)
-  assert stats.explained_variance(returns, [2.5] * 4) == pytest.approx(0.0)
-  assert np.isnan(stats.explained_variance([2.0, 2.0], [1.0, 3.0]))
+  assert critic_fit.explained_variance(returns, [3, 4, 5, 6]) == pytest.approx(1.0)
+  assert critic_fit.rmse(returns, [3, 4, 5, 6]) == pytest.approx(2.0)
+  assert critic_fit.explained_variance(returns, [2.5] * 4) == pytest.approx(0.0)
+  assert np.isnan(critic_fit.explained_variance([2.0, 2.0], [1.0, 3.0]))
 
 
 def test_summarise_spearman_and_protocol():
-  out = stats.summarise([0.5, np.nan, 0.7])
+  out = critic_fit.summarise([0.5, np.nan, 0.7])
   assert out == {'spearman_mean': pytest.approx(0.6), 'spearman_min': 0.5,
                  'spearman_max': 0.7, 'runs': 3, 'per_run': [0.5, None, 0.7]}
-  assert stats.summarise([np.nan])['spearman_mean'] is None
-  assert stats.spearman([1, 2, 3], [10, 30, 20]) == pytest.approx(0.5)
-  assert np.isnan(stats.spearman([1, 1, 1], [1, 2, 3]))
+  assert critic_fit.summarise([np.nan])['spearman_mean'] is None
+  assert critic_fit.spearman([1, 2, 3], [10, 30, 20]) == pytest.approx(0.5)
+  assert np.isnan(critic_fit.spearman([1, 1, 1], [1, 2, 3]))
   assert sq.protocol_of({'gae_lambda': 0.0}) == 'paper'
   assert sq.protocol_of({'gae_lambda': 0.95}) == 'gae'
   assert sq.protocol_of({'gae_lambda': 0.5}) == 'custom'

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from launch import stats
+from launch.scoring import improvement
+from launch.scoring import stats
 
 
 def test_iqm_hand_worked():
@@ -80,15 +81,15 @@ def test_aggregate_iqm_resamples_within_each_task_as_brute_force():
 def test_probability_of_improvement_hand_worked():
   # Task 1: x always above y: 1. Task 2: x = [1, 0], y = [1, 1]: pairs
   # (1,1) tie 0.5, (1,1) 0.5, (0,1) 0, (0,1) 0 -> 0.25. Mean 0.625.
-  p, lo, hi = stats.probability_of_improvement([[2, 3], [1, 0]],
+  p, lo, hi = improvement.probability_of_improvement([[2, 3], [1, 0]],
                                                [[0, 1], [1, 1]])
   assert p == pytest.approx(0.625) and lo <= p <= hi
-  assert stats.probability_of_improvement([[1.0] * 3], [[1.0] * 3]) == (
+  assert improvement.probability_of_improvement([[1.0] * 3], [[1.0] * 3]) == (
       0.5, 0.5, 0.5)
 
 
 def test_performance_profile_hand_worked():
-  profile = stats.performance_profile([[0.1, 0.5, 0.9, 1.0], [0.0, 1.0]],
+  profile = improvement.performance_profile([[0.1, 0.5, 0.9, 1.0], [0.0, 1.0]],
                                       [0.0, 0.5, 0.95])
   # Task 1: 4/4, 2/4, 1/4 above; task 2: 1/2, 1/2, 1/2.
   np.testing.assert_allclose(profile, [0.75, 0.5, 0.375])

@@ -1,4 +1,4 @@
-"""TensorBoard events (`--config.tensorboard=True`, launch/tensorboard_log.py).
+"""TensorBoard events (`--config.tensorboard=True`, launch/sweep/tensorboard_log.py).
 
 A tiny quickstart sweep (PPO and apgt_a0.5, two runs of six episodes) is run
 from a user's folder with the key, and its events are read back with
@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 from configs import quickstart
-from launch import experiment
-from launch import sweep
-from launch import tensorboard_log
+from launch.sweep import experiment
+from launch.sweep import driver as sweep
+from launch.sweep import tensorboard_log
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # The budget of the sweep from the user's folder, and the same as overrides.

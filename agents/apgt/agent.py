@@ -72,6 +72,10 @@ class APGTOptions:
 class APGT(PPO):
   """Adaptive policy-gradient transfer from heterogeneous sources."""
 
+  # PPO's, and the selection's: the archive of Alg. 2 and each run's last
+  # choice (the sources are frozen files, reloaded at construction).
+  TRAIN_STATE = PPO.TRAIN_STATE + ('archive', '_selected', '_selection')
+
   def __init__(self, task, seeds, config=None, sources=(), options=None,
                alpha=None):
     """Builds PPO and loads the sources.

@@ -64,6 +64,16 @@ class RunArchive:
     """Run `run`'s states [n, D], oldest first."""
     return self.states[run, :self.counts[run]]
 
+  def state_dict(self):
+    """The archive's contents, for a mid-job checkpoint
+    (`agents.train_state`)."""
+    return {'states': self.states.copy(), 'counts': self.counts.copy()}
+
+  def load_state_dict(self, state):
+    _check_states(state['states'], self.states, self.capacity)
+    self.states = np.array(state['states'], dtype=np.float64)
+    self.counts = np.array(state['counts'], dtype=np.int64)
+
 
 class Archive:
   """The latest K target states of every run, first in, first out (Alg. 2).
@@ -82,3 +92,22 @@ class Archive:
     """Appends states [R, n, D]; the earliest are dropped beyond K."""
     self.states = np.concatenate([self.states, states], axis=1)[
         :, -self.capacity:]
+
+  def state_dict(self):
+    """The archive's contents, for a mid-job checkpoint
+    (`agents.train_state`)."""
+    return {'states': self.states.copy()}
+
+  def load_state_dict(self, state):
+    _check_states(state['states'], self.states, self.capacity)
+    self.states = np.array(state['states'], dtype=np.float64)
+
+
+def _check_states(states, mine, capacity):
+  """Raises ValueError unless saved archive `states` [R, n, D] fit one
+  whose states are `mine` [R, ., D], of capacity K (n <= K)."""
+  shape, (runs, _, dim) = np.shape(states), mine.shape
+  if len(shape) != 3 or (shape[0], shape[2]) != (runs, dim) or (
+      shape[1] > capacity):
+    raise ValueError(f'archive states of shape {shape} do not fit an archive '
+                     f'of {runs} runs, {dim} dims and capacity {capacity}.')

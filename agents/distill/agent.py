@@ -52,6 +52,9 @@ class DistillOptions(source_choice.SourceOptions):
 class Distill(PPO):
   """PPO + weight * H(pi_S, pi_theta) on the source's action dims."""
 
+  # PPO's, and each run's source (the sources are frozen files).
+  TRAIN_STATE = PPO.TRAIN_STATE + ('selected',)
+
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     """Builds PPO and loads the sources.
 

@@ -91,6 +91,9 @@ class FinetuneOptions(source_choice.SourceOptions):
 class Finetune(source_choice.SelectedSourceState, PPO):
   """PPO whose runs start from a source's networks, rebuilt by surgery."""
 
+  # PPO's, and each run's source (the sources are frozen files).
+  TRAIN_STATE = PPO.TRAIN_STATE + ('selected',)
+
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     """Builds PPO, loads the sources and, with a fixed source, transplants it.
 

@@ -63,6 +63,9 @@ class KickstartOptions:
 class Kickstart(PPO):
   """PPO + w * || mean(s) - mean_S(s) ||^2 on the source's action dims."""
 
+  # PPO's, and each run's source (the sources are frozen files).
+  TRAIN_STATE = PPO.TRAIN_STATE + ('selected',)
+
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     """Builds PPO and loads the sources.
 

@@ -69,7 +69,7 @@ class ModularFinetune(PPO):
   PARTS = pretrain.PARTS
 
   def __init__(self, task, seeds, config=None, sources=(), options=None,
-               architecture='smp'):
+               architecture='smp', pretrained_dir=''):
     """Builds PPO with `architecture` and loads the pretrained model.
 
     Args:
@@ -80,6 +80,9 @@ class ModularFinetune(PPO):
         pretrained model is the experiment's.
       options: `ModularOptions` or a mapping of its fields.
       architecture: 'smp' or 'transformer'.
+      pretrained_dir: where the experiment's pretrained model is looked for
+        when `options.pretrained` names none (a directory with
+        `models.json`; the launcher passes the shipped `baselines/modular/`).
 
     Raises:
       ValueError: one line, for a task without links, no pretrained model
@@ -92,9 +95,9 @@ class ModularFinetune(PPO):
     if not path:
       models = sources_lib.load_sources(sources, task,
                                         agent=type(self).__name__)
-      path = pretrain.find_pretrained(architecture, models)
+      path = pretrain.find_pretrained(architecture, models, pretrained_dir)
     self.pretrained_path = path
-    # Hashed as it is read, for the run's record (launch/jobs.py).
+    # Hashed as it is read, for the run's record (launch/sweep/jobs.py).
     self.pretrained_sha256 = sources_lib.file_sha256(path)
     self.pretrained = pretrain.load_model(path)
     pretrain.load_into(self, self.pretrained, path, self.PARTS)
@@ -109,6 +112,10 @@ class ModularCritic(ModularFinetune):
 
 class ModularZeroShot(ModularFinetune):
   """The pretrained network's clipped mean action; it never learns."""
+
+  # PPO's (the pretrained model is reloaded from its file), and the steps
+  # counted toward the next (empty) update.
+  TRAIN_STATE = ModularFinetune.TRAIN_STATE + ('_steps',)
 
   def __init__(self, *args, **kwargs):
     super().__init__(*args, **kwargs)

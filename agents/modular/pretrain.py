@@ -259,13 +259,6 @@ def load_into(agent, payload, path='the pretrained model', parts=PARTS):
          for k, v in state['obs_norm'].items()})
 
 
-def default_directory():
-  """The shipped pretrained models: `baselines/modular/`."""
-  import baselines  # pylint: disable=import-outside-toplevel
-  return os.path.join(os.path.dirname(os.path.abspath(baselines.__file__)),
-                      'modular')
-
-
 def read_index(directory):
   """`models.json` of a directory of pretrained models ({} if none)."""
   path = os.path.join(directory, INDEX)
@@ -275,7 +268,7 @@ def read_index(directory):
     return json.load(f)
 
 
-def find_pretrained(architecture, sources, directory=None):
+def find_pretrained(architecture, sources, directory):
   """The pretrained model of `architecture` whose training sources are
   exactly `sources` (the same tasks, the same model files by SHA-256), by
   distillation (route (a); a route (b) model is named by
@@ -284,13 +277,18 @@ def find_pretrained(architecture, sources, directory=None):
   Args:
     architecture: 'smp' or 'transformer'.
     sources: the experiment's `agents.sources.SourceModel`s.
-    directory: where to look; None: `default_directory()`.
+    directory: where to look: the caller's (the launcher passes the shipped
+      `baselines/modular/`, `launch.sweep.jobs.make_agent`).
 
   Raises:
     ValueError: one line naming the sources and the command that
       pretrains such a model, where none is found.
   """
-  directory = directory or default_directory()
+  if not directory:
+    raise ValueError(f'No directory of pretrained {architecture} models was '
+                     'given: pass pretrained_dir (the launcher passes the '
+                     'shipped baselines/modular), or name a model file in '
+                     'modular.pretrained.')
   wanted = sorted((s.source_id, s.sha256) for s in sources)
   for name, entry in sorted(read_index(directory).items()):
     got = sorted((t['task'], t['source_sha256'])

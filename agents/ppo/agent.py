@@ -33,6 +33,7 @@ from agents import architectures
 from agents import checkpoint
 from agents import core
 from agents import networks
+from agents import train_state as train_state_lib
 from agents.ppo import learning
 from agents.ppo.config import PPOConfig
 
@@ -89,6 +90,14 @@ class Rollout:
 
 class PPO(core.Agent):
   """Proximal policy optimisation with a Gaussian policy, R runs at once."""
+
+  # What a run's future depends on, restored by `load_train_state` into an
+  # agent built fresh by the same factory and seeds (`agents.train_state`):
+  # networks, optimiser, normaliser, every run's generator, the counters
+  # and the rollout stored so far. A subclass adds its own state to it.
+  TRAIN_STATE = ('actor', 'critic', 'log_std', 'optimizer', 'obs_norm',
+                 '_generators', 'frozen', 'num_updates', '_buf', '_t',
+                 '_seg_len', '_seg_ready', '_last_next_obs', '_pending')
 
   def __init__(self, task: core.TaskInfo, seeds, config=None):
     """Builds the networks and buffers.
@@ -579,6 +588,20 @@ class PPO(core.Agent):
     if 'optimizer' in state:
       self.optimizer.load_state_dict(state['optimizer'])
     self.num_updates = state['num_updates'].numpy().copy()
+
+  def train_state(self):
+    """Everything needed to continue training exactly (`core.Agent`'s
+    docstring): tensors and plain data, for `torch.save`."""
+    return train_state_lib.agent_state(self, self.TRAIN_STATE)
+
+  def load_train_state(self, state):
+    """Restores `train_state()`'s tree, in place.
+
+    Raises:
+      ValueError: for a state of another agent, task or seeds, or one that
+        does not fit.
+    """
+    train_state_lib.load_agent_state(self, self.TRAIN_STATE, state)
 
   def save(self, path, seed_indices=None):
     """Writes a checkpoint; `seed_indices` keeps only those runs."""

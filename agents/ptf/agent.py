@@ -109,6 +109,15 @@ class OptionNet(torch.nn.Module):
 class PTF(PPO):
   """PPO with PTF's option-learned source policy distillation."""
 
+  # PPO's, and the options': their networks and optimisers, their RNGs,
+  # the running options and counters (epsilon follows `episodes`), the
+  # replay memory (its filled rows, `_replay`) and the rollout's
+  # distillation targets.
+  TRAIN_STATE = PPO.TRAIN_STATE + (
+      'option_net', 'option_target', 'q_optimizer', 'beta_optimizer',
+      '_rngs', 'running', 'episodes', 'option_updates', 'env_steps',
+      '_choices', '_replay', '_mem_size', '_mem_pos', '_targets')
+
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     super().__init__(task, seeds, config)
     self.options = core.options_from(PTFOptions, options)
@@ -156,6 +165,17 @@ class PTF(PPO):
     self._targets = {'src_mean': np.zeros(tbr), 'src_std': np.ones(tbr)}
     if self._common_dims is None:
       self._targets['src_mask'] = np.zeros(tbr)
+
+  @property
+  def _replay(self):
+    """The replay memory's filled rows [R, n, ...] (a checkpoint's part of
+    it: the rows past them are still the zeros they started as)."""
+    return {k: v[:, :self._mem_size] for k, v in self._mem.items()}
+
+  @_replay.setter
+  def _replay(self, rows):
+    for key, value in rows.items():
+      self._mem[key][:, :value.shape[1]] = value
 
   # -- options -----------------------------------------------------------------
 

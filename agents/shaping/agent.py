@@ -57,6 +57,9 @@ class ShapingOptions(source_choice.SourceOptions):
 class Shaping(source_choice.SelectedSourceState, PPO):
   """PPO on rewards shaped by the selected source's critic."""
 
+  # PPO's, and each run's source (the sources are frozen files).
+  TRAIN_STATE = PPO.TRAIN_STATE + ('selected',)
+
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     """Builds PPO and loads the sources.
 

@@ -30,6 +30,7 @@ import numpy as np
 from agents import core
 from agents import source_choice
 from agents import sources as sources_lib
+from agents.finetune import normalizer as normalizer_lib
 from agents.finetune import surgery
 from agents.ppo import PPO
 
@@ -48,6 +49,9 @@ class SourcePolicyOptions(source_choice.SourceOptions):
 
 class SourcePolicy(source_choice.SelectedSourceState, PPO):
   """A source's clipped mean action in the target's dims; no learning."""
+
+  # PPO's (its first rollout), each run's source and the steps counted.
+  TRAIN_STATE = PPO.TRAIN_STATE + ('selected', '_steps')
 
   def __init__(self, task, seeds, config=None, sources=(), options=None):
     """Builds the (never updated) PPO and loads the sources.
@@ -71,6 +75,11 @@ class SourcePolicy(source_choice.SelectedSourceState, PPO):
         sources, task, self.options.source_constants, agent='SourcePolicy')
     for source in self.sources:
       surgery.check_compatible(source, self.config, 'SourcePolicy')
+    # The normaliser the surgery makes of PPO's (`surgery.transplant`),
+    # from the start, as Finetune's: with no dim fixed it computes what
+    # PPO's does, and a fresh agent then restores a mid-job state of one
+    # that has chosen (`load_train_state`) into the same kind of object.
+    self.obs_norm = normalizer_lib.carried(self.obs_norm)
     self.selected = np.full(self.num_seeds, -1, dtype=np.int64)
     self._steps = 0  # Steps since the last update() that returned metrics.
     fixed = source_choice.source_index(self.sources, self.options.source)

@@ -3,11 +3,11 @@
 `run` checks everything before anything is written (the config, every
 agent built once, the export target, Ray, the workdir's lock and config),
 then trains the runs the workdir does not hold yet on an executor
-(`launch.executors`), writes each finished job atomically
-(`launch.workdir`), exports source models if asked (`launch.export`) and
+(`launch.sweep.executors`), writes each finished job atomically
+(`launch.sweep.workdir`), exports source models if asked (`launch.sweep.export`) and
 writes the report (`launch.report`). Ctrl-C or SIGTERM stops it within
 seconds, keeping every finished job; rerunning the same command resumes
-with the same numbers. The workdir's layout is in `launch/workdir.py`.
+with the same numbers. The workdir's layout is in `launch/sweep/workdir.py`.
 """
 
 import os
@@ -15,14 +15,15 @@ import shlex
 import sys
 import time
 
-from launch import executors
-from launch import experiment as experiment_lib
-from launch import export
-from launch import jobs as jobs_lib
-from launch import progress as progress_lib
-from launch import report as report_lib
-from launch import tensorboard_log
-from launch import workdir as workdir_lib
+from launch.sweep import executors
+from launch.sweep import experiment as experiment_lib
+from launch.sweep import export
+from launch.sweep import jobs as jobs_lib
+from launch.sweep import progress as progress_lib
+from launch.sweep import resume
+from launch.scoring import report as report_lib
+from launch.sweep import tensorboard_log
+from launch.sweep import workdir as workdir_lib
 
 Interrupted = executors.Interrupted
 
@@ -80,7 +81,7 @@ def run(config, workdir=None, launcher='local', ray_address=None,
     tensorboard_log.check(launcher)
   workdir = workdir or workdir_lib.default_workdir(config)
   plain = workdir_lib.plain(config)
-  experiment_lib.check_agents(experiment, plain)
+  restarting = experiment_lib.check_agents(experiment, plain)
   export.check_export(experiment, workdir, overwrite)
   if launcher == 'ray':
     executors.check_ray()
@@ -90,11 +91,25 @@ def run(config, workdir=None, launcher='local', ray_address=None,
     try:
       return _run(experiment, workdir, plain, launcher, ray_address)
     except Interrupted as err:
-      kept = sum(1 for run in workdir_lib.completed_runs(workdir)
-                 if run[0] in experiment.targets)
-      err.message = (f'{kept} run{"" if kept == 1 else "s"} kept in '
-                     f'{workdir}; rerun the same command to resume')
+      err.message = _stop_message(experiment, workdir, restarting)
       raise
+
+
+def _stop_message(experiment, workdir, restarting):
+  """What a stop kept: the finished runs, the unfinished jobs' episodes
+  up to their checkpoints, and which methods' jobs restart whole."""
+  kept = sum(1 for run in workdir_lib.completed_runs(workdir)
+             if run[0] in experiment.targets)
+  out = f'{kept} run{"" if kept == 1 else "s"} kept in {workdir}'
+  jobs, episodes, budget = resume.kept(workdir)
+  if jobs:
+    out += (f', and {episodes:,} of {budget:,} episodes of {jobs} unfinished '
+            f'job{"" if jobs == 1 else "s"} in their checkpoints')
+  if restarting:
+    out += (f' ({", ".join(restarting)}: no train_state, so '
+            f'{"its" if len(restarting) == 1 else "their"} unfinished jobs '
+            'restart)')
+  return out + '; rerun the same command to resume'
 
 
 def _run(experiment, workdir, plain, launcher, ray_address):
@@ -129,8 +144,14 @@ def _train(experiment, workdir, plain, launcher):
   start = time.time()
   progress = progress_lib.Progress(jobs, config.episodes, done_runs=done)
 
+  # A checkpoint of a job that is no longer pending (finished, or batched
+  # otherwise than now) is never read again.
+  resume.remove_stale(workdir, jobs)
+  resume.check(workdir, jobs, plain)
+
   def finished(job, record, checkpoint):
     workdir_lib.write_result(workdir, job, record, checkpoint)
+    resume.remove(workdir, job)  # The result holds it all now.
     progress.job_done(job, f'finished {job.key} in '
                       f'{record["wall_seconds"]:.0f} s')
 

@@ -5,7 +5,7 @@ the job's record (every run's learning episodes and, for transfer agents,
 every update's selected source) and the job's checkpoint as bytes; the
 driver writes both atomically, so a job is either recorded whole or redone
 on resume. Runs are deterministic given their seeds, bit for bit on one
-machine (`launch.machine`: the record holds its CPU and versions).
+machine (`launch.sweep.machine`: the record holds its CPU and versions).
 """
 
 import functools
@@ -23,16 +23,19 @@ import agents
 import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
-from launch import machine as machine_lib
-from launch import methods as methods_lib
-from launch import tensorboard_log
+from launch.scoring import shipped
+from launch.sweep import machine as machine_lib
+from launch.sweep import methods as methods_lib
+from launch.sweep import resume
+from launch.sweep import tensorboard_log
 
 
 @functools.lru_cache(maxsize=1)
 def code_version():
   """The code a run was trained with: the git commit of this checkout
   (`+dirty` if tracked files differ from it), or the installed version."""
-  root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+  root = os.path.dirname(os.path.dirname(os.path.dirname(
+      os.path.abspath(__file__))))
   try:
     commit = subprocess.run(['git', '-C', root, 'rev-parse', '--short=12',
                              'HEAD'], capture_output=True, text=True,
@@ -56,7 +59,7 @@ def make_agent(job, config, info):
   section as `options` if it takes `options`.
 
   Args:
-    job: a `launch.experiment.Job`.
+    job: a `launch.sweep.experiment.Job`.
     config: the experiment config as a plain dict.
     info: the target's `agents.TaskInfo`.
 
@@ -78,6 +81,10 @@ def make_agent(job, config, info):
         model.source_id]:
       raise ValueError(f'Source model {model.path} changed since the sweep '
                        'started (SHA-256 differs from config.json).')
+  if agents.core.accepts(factory, 'pretrained_dir'):
+    # The shipped pretrained models (the modular family): passed down, so
+    # that agents never reach up into baselines/.
+    kwargs['pretrained_dir'] = shipped.PRETRAINED_DIR
   options = dict(config.get(method.options_key) or {}) if (
       method.options_key) else {}
   if agents.core.accepts(factory, 'options'):
@@ -110,31 +117,37 @@ def _checkpoint_bytes(agent):
       return f.read()
 
 
-def _tensorboard_writer(job, config, metrics_path):
-  """The job's TensorBoard writer (`launch.tensorboard_log`), or None.
+def _tensorboard_writer(job, config, metrics_path, counters, checkpointed):
+  """The job's TensorBoard writer (`launch.sweep.tensorboard_log`), or None.
 
   The events go to the workdir, which a job knows by its metrics file
-  (`<workdir>/metrics/<job>.jsonl`, `launch.workdir.metrics_path`); a job
-  without one (a Ray task) writes none, and a sweep refuses the key with
-  Ray before it starts. Whatever the key says, the events of an earlier,
-  interrupted try of this job's runs are removed: the runs start over, and
-  a resume without the key would leave their partial curves behind.
+  (`<workdir>/metrics/<job>.jsonl`, `launch.sweep.workdir.metrics_path`); a
+  job without one (a Ray task) writes none, and a sweep refuses the key
+  with Ray before it starts. A job resumed from a checkpoint keeps its
+  runs' events up to it (`counters`, the writer's at the checkpoint); any
+  other start removes the events of an earlier, interrupted try, whatever
+  the key says: the runs start over. A checkpointed job's writer writes
+  its events at each checkpoint (`checkpointed`), so that those on disk
+  never run past the checkpoint that a stop resumes from.
   """
   if not metrics_path:
     return None
-  workdir = os.path.dirname(os.path.dirname(os.path.abspath(metrics_path)))
+  workdir = resume.workdir_of(metrics_path)
   if not config.get('tensorboard'):
     tensorboard_log.clear_runs(workdir, job)
     return None
-  return tensorboard_log.JobWriter(workdir, job, config['episodes'],
-                                   config.get('budget_unit', 'episodes'))
+  return tensorboard_log.JobWriter(
+      workdir, job, config['episodes'], config.get('budget_unit', 'episodes'),
+      counters=counters,
+      flush_seconds=(float('inf') if checkpointed else
+                     tensorboard_log.FLUSH_SECONDS))
 
 
 def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   """Trains `job` and returns `(record, checkpoint_bytes)`.
 
   Args:
-    job: a `launch.experiment.Job`.
+    job: a `launch.sweep.experiment.Job`.
     config: the experiment config as a plain dict.
     metrics_path: optional JSON-lines file; one line per update is appended
       while training (the file starts afresh: a redone job starts over).
@@ -160,10 +173,23 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   # often it chose each source since the last update (one-hot for APGT's
   # one selection per update, option-choice counts for PTF).
   updates = {'episodes_done': [], 'selection': []}
-  board = _tensorboard_writer(job, config, metrics_path)
+  # Learning episodes and successes so far, for the stop message.
+  tally = {'episodes': 0, 'successes': 0}
+  checkpoints = resume.Checkpoints.of(job, config, metrics_path, agent, venv,
+                                      code_version())
+  saved = checkpoints.restore() if checkpoints else None
+  if saved is not None:
+    updates, tally = saved['updates'], saved['tally']
+    start -= saved['wall_seconds']
+  board = _tensorboard_writer(job, config, metrics_path,
+                              saved and saved['board'],
+                              checkpoints is not None)
   metrics_file = None
   if metrics_path:
-    metrics_file = open(metrics_path, 'w')  # pylint: disable=consider-using-with
+    # A resumed job keeps the lines of the updates before its checkpoint
+    # (one per update), and drops those of the updates after it.
+    metrics_file = resume.open_metrics(
+        metrics_path, len(updates['episodes_done']) if saved else None)
 
   def on_update(metrics, episodes_done):
     updates['episodes_done'].append(episodes_done.tolist())
@@ -192,20 +218,33 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       board.update(metrics, episodes_done)
 
   def on_episodes(runs, returns, success):
+    tally['episodes'] += len(runs)
+    tally['successes'] += int(success.sum())
     if board is not None:
       board.episodes(runs, returns, success)
     if progress is not None:
       progress.put((job.key, len(runs), int(success.sum())))
 
+  def on_checkpoint(loop_state):
+    if checkpoints.due():
+      if board is not None:
+        board.flush()  # The curves on disk end where the checkpoint does.
+      checkpoints.write(loop_state, {
+          'updates': updates, 'tally': tally,
+          'wall_seconds': round(time.time() - start, 1),
+          'board': board.counters() if board is not None else None})
+
   if progress is not None:
     # The ETA's rate runs from the first job's start, not the workers'.
     progress.put((job.key, 0, 0))
+    if saved is not None:
+      progress.put((job.key, tally['episodes'], tally['successes']))
   try:
     log = loop.train(agent, venv, len(job.seeds), config['episodes'],
-                     on_update=on_update,
-                     on_episodes=(on_episodes if progress is not None
-                                  or board is not None else None),
-                     budget_unit=config.get('budget_unit', 'episodes'))
+                     on_update=on_update, on_episodes=on_episodes,
+                     budget_unit=config.get('budget_unit', 'episodes'),
+                     on_checkpoint=on_checkpoint if checkpoints else None,
+                     resume=saved and saved['loop'])
   finally:
     try:
       if metrics_file is not None:

@@ -1,7 +1,7 @@
 """The progress of a sweep: learning episodes, live success, and an ETA.
 
 The executors feed `Progress` the learning episodes of the running jobs as
-they end (`add`, from `launch.jobs.run_job`'s progress queue; a Ray task's
+they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray task's
 through `Batched`, every few seconds), each finished job (`job_done`), and a
 `tick` now and then while they wait. The ETA is the episodes left at the
 rate of the episodes done so far, across every running job, since the
@@ -84,7 +84,7 @@ class Progress:
     """Shows the start of the progress of `jobs`.
 
     Args:
-      jobs: the `launch.experiment.Job`s to run.
+      jobs: the `launch.sweep.experiment.Job`s to run.
       episodes: learning episodes per run.
       done_runs: runs the workdir already holds (a resumed sweep): shown as
         done, not counted in the rate.

@@ -113,17 +113,22 @@ class JobWriter:
 
   Args:
     workdir: the sweep's workdir.
-    job: a `launch.experiment.Job`.
+    job: a `launch.sweep.experiment.Job`.
     budget: the runs' budget (`config.episodes`).
     budget_unit: 'episodes' or 'updates' (`config.budget_unit`).
-    flush_seconds: how often the buffered scalars are written out.
+    counters: `counters()` of the writer of an interrupted try whose
+      events are kept (a job resumed from its checkpoint), or None to start
+      the runs' events afresh.
+    flush_seconds: how often the buffered scalars are written out (inf:
+      only at `flush`, which a checkpointed job calls at each checkpoint).
   """
 
   def __init__(self, workdir, job, budget, budget_unit='episodes',
-               flush_seconds=FLUSH_SECONDS):
+               counters=None, flush_seconds=FLUSH_SECONDS):
     # Here, not at the top: the package works without the extra.
     from torch.utils.tensorboard import SummaryWriter  # pylint: disable=import-outside-toplevel
-    clear_runs(workdir, job)
+    if counters is None:
+      clear_runs(workdir, job)
     self._budget = budget
     self._budget_unit = budget_unit
     self._source_ids = [source_id for source_id, _ in job.sources]
@@ -139,7 +144,15 @@ class JobWriter:
     self._pending = [[] for _ in range(num_runs)]
     self._episodes = np.zeros(num_runs, dtype=np.int64)
     self._updates = np.zeros(num_runs, dtype=np.int64)
+    if counters is not None:
+      self._episodes[:] = counters['episodes']
+      self._updates[:] = counters['updates']
     self._last_flush = time.monotonic()
+
+  def counters(self):
+    """Each run's episodes and updates written so far (a checkpoint's)."""
+    return {'episodes': self._episodes.copy(),
+            'updates': self._updates.copy()}
 
   def episodes(self, runs, returns, success):
     """As `agents.loop.train`'s `on_episodes`: the learning episodes that

@@ -10,7 +10,7 @@ path (`pkg.module:Agent`) works too. A method built on PPO trains another
 network as `METHOD@NETWORK` (`apgt_a0.5@smp`, `ppo@mlp_featnorm`,
 `ppo@mynet:DeepSets`), and a sweep's `ppo.architecture` names the network
 of every method that does not carry one: the name then carries it
-(`launch.names`), so that a row is its method and its network. What an agent is handed follows
+(`launch.scoring.names`), so that a row is its method and its network. What an agent is handed follows
 its factory's signature (the contract in `agents/core.py`): `sources` if it
 takes them, and its config section as `options` (`config.apgt`,
 `config.ptf`, the baseline's own section such as `config.finetune`, or
@@ -24,7 +24,7 @@ from typing import Any, Dict, Optional
 
 import agents
 from agents import architectures
-from launch import names as names_lib
+from launch.scoring import names as names_lib
 
 PAPER_METHODS = ('ppo', 'apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1',
                  'ptf')
@@ -64,7 +64,7 @@ class Method:
       None (PPO has no section of its own).
     network: the network it trains (`PPOConfig.architecture`): `mlp`,
       `smp`, `transformer`, a control such as `mlp_featnorm`, or an
-      import path; the name carries any but `mlp` (`launch.names`).
+      import path; the name carries any but `mlp` (`launch.scoring.names`).
   """
 
   name: str

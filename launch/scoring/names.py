@@ -10,7 +10,7 @@ the shipped rows and every workdir made before `@` have.
 
 These are string functions, torch-free, so that the judging commands
 (`launch.leaderboard`, `launch.report`) read a row's network without
-importing the agents; `launch.methods` resolves a name to its agent.
+importing the agents; `launch.sweep.methods` resolves a name to its agent.
 """
 
 import re

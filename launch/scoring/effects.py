@@ -26,8 +26,8 @@ show" where it excludes 0.
 import numpy as np
 
 import baselines
-from launch import results as results_lib
-from launch import stats
+from launch.scoring import results as results_lib
+from launch.scoring import stats
 
 METHODS = ('apgt_a0.25', 'apgt_a0.5', 'apgt_a0.75', 'apgt_a1', 'ptf')
 PHASES = (20, 40, 60, 80, 100)

@@ -24,8 +24,8 @@ import socket
 import threading
 import time
 
-from launch import jobs as jobs_lib
-from launch import progress as progress_lib
+from launch.sweep import jobs as jobs_lib
+from launch.sweep import progress as progress_lib
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 

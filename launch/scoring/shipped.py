@@ -15,6 +15,8 @@ import configs
 # The folders beside launch/ whose files the docs name by relative path.
 ROOTS = {'baselines': os.path.dirname(os.path.abspath(baselines.__file__)),
          'configs': os.path.dirname(os.path.abspath(configs.__file__))}
+# The pretrained modular networks, with their `models.json`.
+PRETRAINED_DIR = os.path.join(ROOTS['baselines'], 'modular')
 
 
 def resolve(path):

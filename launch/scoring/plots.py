@@ -15,13 +15,12 @@ import os
 import numpy as np
 
 from hetero_suite import atomic
-from launch import results as results_lib
 
 _DPI = 90
 SUCCESS_LIMITS = (0.0, 1.0)
 _GREY = '#cccccc'
 # Panels of 1.3 x 1.05 in: nine across are ~1,150 px at 90 dpi.
-_PANEL = (1.3, 1.05)
+PANEL = (1.3, 1.05)
 _MAX_COLS = 9
 _BAND = ('shaded: 95% interval of the mean over runs (mean ± 1.96 standard '
          'errors);\ncurves: moving averages over 2% of the episodes')
@@ -72,7 +71,7 @@ _PALETTE = ('#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b',
 
 def method_color(method):
   """The colour of `method` (a label such as `kickstart [mine]` too)."""
-  base = _base(method)
+  base = base_label(method)
   if base == 'ppo':
     return 'black'
   if base in _METHOD_ORDER:
@@ -95,7 +94,7 @@ def method_order(labels):
   `_METHOD_ORDER` lists them, then any other by name; the labels of one
   method from several inputs (`kickstart [a]`, `kickstart [b]`) together."""
   def key(label):
-    base = _base(label)
+    base = base_label(label)
     if base == 'ppo':
       rank = -1
     elif base in _METHOD_ORDER:
@@ -106,7 +105,7 @@ def method_order(labels):
   return sorted(labels, key=key)
 
 
-def _base(label):
+def base_label(label):
   """The method a label names (`kickstart [mine]` -> `kickstart`)."""
   return label.split(' [')[0].split(' (')[0]
 
@@ -143,7 +142,7 @@ def curve_limits(kind, bands):
   return low - margin, high + margin
 
 
-class _Grid:
+class Grid:
   """Small panels, one per (target, panel) pair: a row per target and a
   column per panel, or the other way round where there are more targets
   than panels (8 targets of 3 methods: 3 rows of 8, not 8 of 3), so that the
@@ -234,7 +233,7 @@ def curves_figure(curves, kind='success'):
   ppos = [m for m in labels if is_ppo(m)]
   # A panel per method read against PPO; PPO alone where it is all there is.
   panels = [m for m in labels if not is_ppo(m)] or ppos
-  grid = _Grid(targets, panels, _PANEL[0], _PANEL[1])
+  grid = Grid(targets, panels, PANEL[0], PANEL[1])
   lengths, greyed = set(), False
   for target in targets:
     bands = {m: band(curves[target][m][column], clip) for m in curves[target]}
@@ -281,19 +280,19 @@ def curves_figure(curves, kind='success'):
                fontsize=9, x=0.01, ha='left')
   # One legend for the figure, below the grid: the colour key every
   # figure shares (the panels' titles wear the same colours).
-  bases = list(dict.fromkeys(_base(m) for m in labels))
+  bases = list(dict.fromkeys(base_label(m) for m in labels))
   handles = [_line(b) for b in bases]
   names = ['ppo (the reference)' if b == 'ppo' else b for b in bases]
   if greyed:
     handles.append(_line(None))
     names.append('the other methods')
   fig.legend(handles, names, loc='outside lower center', fontsize=7,
-             ncol=_legend_columns(len(names)), frameon=False, title=_BAND,
+             ncol=legend_columns(len(names)), frameon=False, title=_BAND,
              title_fontsize=7)
   return fig
 
 
-def _legend_columns(n):
+def legend_columns(n):
   """Columns for a legend of `n` entries: one row up to 11 (the shipped
   methods' and 'the other methods'), else rows of even length."""
   rows = -(-n // 11)
@@ -323,54 +322,3 @@ def plot_curves(curves, path):
   save(curves_figure(curves, 'reward'), reward_path(path))
 
 
-def selection_figure(selection):
-  """The figure of `plot_selection`."""
-  targets = sorted({t for t, _ in selection})
-  methods = method_order({m for _, m in selection})
-  grid = _Grid(targets, methods, _PANEL[0], _PANEL[1])
-  # A source keeps its colour across the rows (the targets share sources).
-  sources = sorted({s for src, _ in selection.values() for s in src})
-  # Dark2, not the methods' tab10: a source is no method.
-  colours = pyplot().get_cmap('Dark2').colors
-  colour = {s: colours[k % len(colours)] for k, s in enumerate(sources)}
-  lengths = set()
-  for (target, method), (names, shares) in selection.items():
-    right = results_lib.right_sources(target, names)
-    shares = np.asarray(shares, dtype=float)
-    shares = smooth(shares.T, max(1, shares.shape[0] // 20))
-    x = np.arange(1, shares.shape[1] + 1)
-    lengths.add(len(x))
-    ax = grid.ax(target, method)
-    for src, share in zip(names, shares, strict=True):
-      ax.plot(x, share, color=colour[src], clip_on=False,
-              linewidth=2.4 if src in right else 1.0,
-              zorder=3 if src in right else 2)
-    ax.set_ylim(0, 1)
-    ax.set_yticks([0, 0.5, 1])
-    ax.set_xlim(1, max(2, len(x)))
-    ax.grid(alpha=0.25, linewidth=0.5)
-  # PTF picks an option per step, the others a source per update.
-  grid.finish(lambda m: (m + (' (options)' if _base(m) == 'ptf' else ''),
-                         method_color(m)), all_x=len(lengths) > 1)
-  fig = grid.fig
-  fig.suptitle('Each source\'s share of the selections (APGT\'s updates, '
-               'PTF\'s option choices)', fontsize=9,
-               x=0.01, ha='left')
-  from matplotlib.lines import Line2D  # pylint: disable=import-outside-toplevel
-  handles = [Line2D([], [], color=colour[s], linewidth=1.5) for s in sources]
-  handles.append(Line2D([], [], color='0.3', linewidth=2.4))
-  names = sources + ['bold: a right source of the panel\'s target']
-  fig.legend(handles, names, loc='outside lower center', fontsize=7,
-             ncol=_legend_columns(len(names)), frameon=False,
-             title='shares are moving averages over 5% of the episodes; the '
-             'right sources are those on the goal nearest the target\'s',
-             title_fontsize=7)
-  return fig
-
-
-def plot_selection(selection, path):
-  """selection: {(target, method): (sources, shares [E, S])}.
-
-  A grid like the curves': a row per target, a panel per method, each
-  source in the colour it has in every row."""
-  save(selection_figure(selection), path)

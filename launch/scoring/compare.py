@@ -14,9 +14,9 @@ import shlex
 import numpy as np
 
 import baselines
-from launch import names
-from launch import results as results_lib
-from launch import stats
+from launch.scoring import names
+from launch.scoring import results as results_lib
+from launch.scoring import stats
 
 NUM_PHASES = results_lib.NUM_PHASES
 _SETTINGS = (('episodes', 'episode budget'), ('time_limit', 'time limit'),

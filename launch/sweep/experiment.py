@@ -18,8 +18,8 @@ from agents import contract
 from agents import sources as sources_lib
 from configs import protocols
 from hetero_suite import checks
-from launch import jobs
-from launch import methods as methods_lib
+from launch.sweep import jobs
+from launch.sweep import methods as methods_lib
 
 
 def _split(text):
@@ -196,7 +196,7 @@ def _check_networks(agent, method, target, info, num_runs) -> None:
     raise ValueError(f'{method.name} on {target}: {err}') from None
 
 
-def check_agents(experiment: Experiment, plain_config) -> None:
+def check_agents(experiment: Experiment, plain_config) -> list:
   """Builds every (target, method) agent once, runs its networks, drops it.
 
   This checks every value an agent reads (PPO's, `apgt`'s, `ptf`'s and a
@@ -207,9 +207,14 @@ def check_agents(experiment: Experiment, plain_config) -> None:
   Each agent is built with two runs (one if the sweep has one), so that
   `forward_runs` is checked on a proper subset of them.
 
+  Returns:
+    The methods whose agents cannot be checkpointed mid-job (no
+    `train_state`, `agents.core.resumable`): their jobs restart on resume.
+
   Raises:
     ValueError: naming the method, the target and what is wrong.
   """
+  restarting = set()
   for target in experiment.targets:
     info = task_info(target)
     for method in experiment.methods:
@@ -231,6 +236,9 @@ def check_agents(experiment: Experiment, plain_config) -> None:
                            f'{err}') from None
         raise
       _check_networks(agent, method, target, info, len(job.seeds))
+      if not agents.core.resumable(agent):
+        restarting.add(method.name)
+  return sorted(restarting)
 
 
 def build(config) -> Experiment:
@@ -246,6 +254,11 @@ def build(config) -> Experiment:
   checks.check_integer('seeds_per_job', c.seeds_per_job, minimum=0)
   if c.time_limit <= 0:
     raise ValueError(f'time_limit must be positive, got {c.time_limit}.')
+  every = c.get('checkpoint_seconds', 60.0)
+  if (isinstance(every, bool) or not isinstance(every, (int, float))
+      or not 0 <= every < float('inf')):
+    raise ValueError('checkpoint_seconds must be a number of seconds >= 0 '
+                     f'(0: no mid-job checkpoints), got {every!r}.')
   targets = tuple(_split(c.targets))
   if not targets:
     raise ValueError('targets is empty; give e.g. insert4/g,insert4/g_prime.')

@@ -8,8 +8,6 @@ runs with replacement within each task (stratified by task). Written here
 with numpy/scipy because rliable 1.2.0 fails to import against pandas 3.
 """
 
-import functools
-import warnings
 
 import numpy as np
 from scipy import stats
@@ -169,7 +167,7 @@ def verdict(lo, hi, runs_a, runs_b) -> str:
   return f'no difference at {runs_a} vs {runs_b} runs'
 
 
-def _percentile_interval(values, confidence):
+def percentile_interval(values, confidence):
   alpha = (1 - confidence) / 2
   lo, hi = np.quantile(values, [alpha, 1 - alpha])
   return float(lo), float(hi)
@@ -200,7 +198,7 @@ def _iqm_rows_exact(x):
   return np.ascontiguousarray(middle).mean(axis=1)
 
 
-def _task_arrays(by_task):
+def task_arrays(by_task):
   groups = [np.asarray(x, dtype=np.float64).ravel() for x in by_task]
   if not groups or any(not len(g) for g in groups):
     raise ValueError('Need at least one run on every task.')
@@ -222,12 +220,12 @@ def aggregate_iqm(by_task, reps=REPS, confidence=0.95, seed=0):
   Returns:
     (IQM, lo, hi).
   """
-  groups = _task_arrays(by_task)
+  groups = task_arrays(by_task)
   point = iqm(np.concatenate(groups))
   rng = np.random.default_rng(seed)
   boot = np.concatenate([g[rng.integers(0, len(g), (reps, len(g)))]
                          for g in groups], axis=1)
-  return (point,) + _percentile_interval(_iqm_rows(boot), confidence)
+  return (point,) + percentile_interval(_iqm_rows(boot), confidence)
 
 
 def aggregate_iqm_difference(a_by_task, b_by_task, paired=True, seeds=None,
@@ -252,7 +250,7 @@ def aggregate_iqm_difference(a_by_task, b_by_task, paired=True, seeds=None,
     ValueError: for other tasks, a task without runs, or, `paired`, runs
       that do not pair (other counts, or other seeds).
   """
-  a_groups, b_groups = _task_arrays(a_by_task), _task_arrays(b_by_task)
+  a_groups, b_groups = task_arrays(a_by_task), task_arrays(b_by_task)
   if len(a_groups) != len(b_groups):
     raise ValueError(f'Need the same tasks for both, got {len(a_groups)} '
                      f'and {len(b_groups)}.')
@@ -273,167 +271,4 @@ def aggregate_iqm_difference(a_by_task, b_by_task, paired=True, seeds=None,
   diffs = (_iqm_rows(np.concatenate(boot_a, 1))
            - _iqm_rows(np.concatenate(boot_b, 1)))
   point = iqm(np.concatenate(a_groups)) - iqm(np.concatenate(b_groups))
-  return (point,) + _percentile_interval(diffs, confidence)
-
-
-def _resample_counts(rng, n, reps):
-  """[reps, n]: how often each of n runs is drawn in each resample of n."""
-  idx = rng.integers(0, n, (reps, n)) + n * np.arange(reps)[:, None]
-  return np.bincount(idx.ravel(), minlength=reps * n).reshape(reps, n)
-
-
-def probability_of_improvement(x_by_task, y_by_task, reps=REPS,
-                               confidence=0.95, seed=0):
-  """rliable's probability of improvement of X over Y, with an interval.
-
-  P(X > Y) = mean over tasks of P(X_t > Y_t), where P(X_t > Y_t) is the
-  chance that a run of X scores above a run of Y on task t (ties count
-  half: the Mann-Whitney U statistic over n * m). The interval is rliable's
-  stratified independent bootstrap: both methods' runs are resampled
-  within each task, independently. A resample of n runs is a count of
-  each run's draws, so its statistic is w^T K v / (n m) with K the fixed
-  [n, m] matrix of pairwise wins (1, ties 0.5): exact, without
-  materialising n * m comparisons per resample.
-
-  Args:
-    x_by_task, y_by_task: one [runs] array per task, the same tasks.
-
-  Returns:
-    (probability, lo, hi).
-  """
-  if len(x_by_task) != len(y_by_task) or not len(x_by_task):
-    raise ValueError(f'Need the same tasks for both, got {len(x_by_task)} '
-                     f'and {len(y_by_task)}.')
-  xs, ys = _task_arrays(x_by_task), _task_arrays(y_by_task)
-  counts = _improvement_counts(seed, reps, tuple(
-      (len(x), len(y)) for x, y in zip(xs, ys, strict=True)))
-  point, boot = 0.0, np.zeros(reps)
-  for x, y, (w, v) in zip(xs, ys, counts, strict=True):
-    wins = (x[:, None] > y[None]) + 0.5 * (x[:, None] == y[None])
-    point += float(wins.mean())
-    # w^T K v in float32 BLAS: every term is a multiple of 0.5 and the sum
-    # is at most n * m * max(n, m) (160,000 for 20 runs), so every partial
-    # sum is exact in float32's 24 bits, in any order: the same numbers as
-    # the integer arithmetic, several times faster.
-    wk = w @ wins.astype(np.float32)
-    boot += np.einsum('ri,ri->r', wk, v).astype(np.float64) / (
-        len(x) * len(y))
-  n = len(x_by_task)
-  return (point / n,) + _percentile_interval(boot / n, confidence)
-
-
-@functools.lru_cache(maxsize=8)
-def _improvement_counts(seed, reps, sizes):
-  """Per task, the resample counts (w [reps, n], v [reps, m]) that
-  `probability_of_improvement` draws for `sizes` ((n, m) per task) from
-  `seed`, in its order (task by task, X's runs then Y's).
-
-  The draws depend on the seed and the sizes alone, never on the scores,
-  so every pair of a board with the same run counts draws the same ones:
-  drawn once and shared, the matrix of P(X > Y) is the same, bit for bit,
-  as drawn pair by pair, and the drawing (most of its time) is paid once.
-  Read-only: the arrays are shared between calls.
-  """
-  rng = np.random.default_rng(seed)
-  out = []
-  for n, m in sizes:
-    if n * m * max(n, m) >= 2 ** 23:
-      raise ValueError(f'{n} and {m} runs are too many for the exact float32 '
-                       'sums of probability_of_improvement (at most about 200 '
-                       'runs a task).')
-    w = _resample_counts(rng, n, reps).astype(np.float32)
-    v = _resample_counts(rng, m, reps).astype(np.float32)
-    w.flags.writeable = v.flags.writeable = False
-    out.append((w, v))
-  return tuple(out)
-
-
-def performance_profile(by_task, thresholds):
-  """The fraction of runs, over all tasks, whose score exceeds each
-  threshold (rliable's performance profile; each task weighted equally).
-
-  Args:
-    by_task: one [runs] array per task.
-    thresholds: [K] score levels.
-
-  Returns:
-    [K] fractions.
-  """
-  taus = np.asarray(thresholds, dtype=np.float64)
-  return np.mean([(np.asarray(x, dtype=np.float64).ravel()[:, None]
-                   > taus[None]).mean(0) for x in by_task], axis=0)
-
-
-def performance_profile_band(by_task, thresholds, reps=REPS,
-                             confidence=0.95, seed=0):
-  """The profile's pointwise stratified-bootstrap interval, as rliable's
-  `plot_utils.plot_performance_profiles` shades it: runs resampled within
-  each task.
-
-  Returns:
-    (lo [K], hi [K]).
-  """
-  taus = np.asarray(thresholds, dtype=np.float64)
-  rng = np.random.default_rng(seed)
-  boot = np.zeros((reps, len(taus)))
-  groups = _task_arrays(by_task)
-  for g in groups:
-    # Above each tau, per run, then the resampled runs' mean: [reps, K].
-    above = (g[:, None] > taus[None]).astype(np.float64)
-    boot += _resample_counts(rng, len(g), reps) @ above / len(g)
-  boot /= len(groups)
-  alpha = (1 - confidence) / 2
-  lo, hi = np.quantile(boot, [alpha, 1 - alpha], axis=0)
-  return lo, hi
-
-
-# -- a critic against the returns it predicts (launch.sources_quality) ------
-
-def returns_to_go(rewards, terminated, truncated, final_values, gamma):
-  """Discounted returns-to-go along env trajectories, time first [T, ...].
-
-  G_t = r_t + gamma * (0 if terminated_t; final_values_t if truncated_t;
-  G_{t+1} otherwise), so episodes that follow each other in one env (after
-  an auto-reset) stay apart. Steps of an episode that has not ended by T
-  have no return: NaN.
-  """
-  rewards = np.asarray(rewards, dtype=np.float64)
-  returns = np.full_like(rewards, np.nan)
-  later = np.full(rewards.shape[1:], np.nan)
-  for t in reversed(range(len(rewards))):
-    # The critic's own target (eqs. 7, 15): nothing after a termination,
-    # its V(final observation) after a truncation, else the episode's G.
-    tail = np.where(terminated[t], 0.0,
-                    np.where(truncated[t], final_values[t], later))
-    returns[t] = later = rewards[t] + gamma * tail
-  return returns
-
-
-def explained_variance(returns, values):
-  """1 - Var(G - V) / Var(G); NaN where the returns do not vary."""
-  returns, values = np.asarray(returns), np.asarray(values)
-  var = returns.var()
-  return float(1.0 - (returns - values).var() / var) if var > 0 else np.nan
-
-
-def rmse(returns, values):
-  """Root mean squared error of V against G."""
-  diff = np.asarray(returns) - np.asarray(values)
-  return float(np.sqrt(np.mean(diff ** 2)))
-
-
-def spearman(a, b):
-  """Spearman's rank correlation; NaN where either side is constant."""
-  with warnings.catch_warnings():
-    warnings.simplefilter('ignore')  # scipy warns on a constant input.
-    return float(stats.spearmanr(a, b)[0])
-
-
-def summarise(per_run):
-  """Mean, min and max over runs of the finite correlations (else None)."""
-  valid = [r for r in per_run if np.isfinite(r)]
-  mean, low, high = ((float(np.mean(valid)), min(valid), max(valid)) if valid
-                     else (None, None, None))
-  return {'spearman_mean': mean, 'spearman_min': low, 'spearman_max': high,
-          'runs': len(per_run),
-          'per_run': [r if np.isfinite(r) else None for r in per_run]}
+  return (point,) + percentile_interval(diffs, confidence)

@@ -28,43 +28,9 @@ import json
 import os
 import time
 
-from agents.sources import DEFAULT_CONSTANT_INPUTS
 from configs import protocols
 from hetero_suite import atomic
-
-# Config keys that change no run's numbers: how runs are executed, and which
-# runs exist (a run is keyed by target, method and seed). A workdir may be
-# resumed, or extended with more targets, methods or seeds, under other
-# values of these; every other key must match. Where the source models lie
-# (`sources_dir`) is one of them: what they are is `source_sha256`.
-EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
-                  'num_seeds', 'seed_offset', 'export_sources',
-                  'export_sources_to', 'command', 'sources_dir',
-                  'tensorboard')
-
-# Keys added since workdirs were first written, with the value a workdir
-# without them was made under: such a workdir resumes as before.
-_LEGACY = {'agent': {}, 'protocol': 'gae', 'budget_unit': 'episodes',
-           'ppo': {'bootstrap_truncation': True, 'loop': 'rollout',
-                   'policy_head': 'gaussian', 'architecture': 'mlp'},
-           'apgt': {'source_constants': 'clip'},
-           'ptf': {'source_constants': 'clip'},
-           # The baseline methods' sections, at their defaults: a workdir
-           # made before they existed never ran those methods.
-           'finetune': {'source': '',
-                        'source_constants': DEFAULT_CONSTANT_INPUTS},
-           # kickstart's source_constants came later: before it, its
-           # sources saw fixed dims by the models' own rule, the default.
-           'kickstart': {'beta': 0.1, 'decay_updates': 10,
-                         'source_constants': DEFAULT_CONSTANT_INPUTS},
-           'source_policy': {'source': '',
-                             'source_constants': DEFAULT_CONSTANT_INPUTS},
-           'distill': {'weight': 0.1, 'source': '',
-                       'source_constants': DEFAULT_CONSTANT_INPUTS},
-           'shaping': {'weight': 1.0, 'source': '',
-                       'source_constants': DEFAULT_CONSTANT_INPUTS},
-           'modular': {'pretrained': ''}}
-
+from launch.scoring import settings
 
 def plain(config):
   """A ConfigDict (or a dict) as the plain dict that workers are handed."""
@@ -77,18 +43,6 @@ def default_workdir(config):
   suffix = '' if config.protocol == protocols.DEFAULT else (
       f'_{config.protocol}')
   return os.path.join('workdir', config.name + suffix)
-
-
-def _result_config(config):
-  """The keys that change a run's numbers (source hashes apart)."""
-  out = {k: v for k, v in config.items()
-         if k not in EXECUTION_KEYS + ('source_sha256',)}
-  for key, value in _LEGACY.items():
-    if isinstance(value, dict):
-      out[key] = dict(value, **(out.get(key) or {}))
-    else:
-      out.setdefault(key, value)
-  return out
 
 
 def _differing_keys(old, new, prefix=''):
@@ -162,7 +116,7 @@ def prepare(workdir, config):
   if os.path.exists(path):
     with open(path) as f:
       stored = json.load(f)
-    old, new = _result_config(stored), _result_config(config)
+    old, new = settings.result_config(stored), settings.result_config(config)
     if old != new:
       keys = _differing_keys(old, new)
       raise ValueError(

@@ -1,0 +1,125 @@
+"""rliable's probability of improvement and performance profiles, with
+their stratified-bootstrap intervals (the board's matrices and bands).
+
+Written here with numpy for the reason `launch.scoring.stats` gives: rliable
+1.2.0 fails to import against pandas 3.
+"""
+
+import functools
+
+import numpy as np
+
+from launch.scoring.stats import REPS
+from launch.scoring.stats import percentile_interval
+from launch.scoring.stats import task_arrays
+
+
+def _resample_counts(rng, n, reps):
+  """[reps, n]: how often each of n runs is drawn in each resample of n."""
+  idx = rng.integers(0, n, (reps, n)) + n * np.arange(reps)[:, None]
+  return np.bincount(idx.ravel(), minlength=reps * n).reshape(reps, n)
+
+
+def probability_of_improvement(x_by_task, y_by_task, reps=REPS,
+                               confidence=0.95, seed=0):
+  """rliable's probability of improvement of X over Y, with an interval.
+
+  P(X > Y) = mean over tasks of P(X_t > Y_t), where P(X_t > Y_t) is the
+  chance that a run of X scores above a run of Y on task t (ties count
+  half: the Mann-Whitney U statistic over n * m). The interval is rliable's
+  stratified independent bootstrap: both methods' runs are resampled
+  within each task, independently. A resample of n runs is a count of
+  each run's draws, so its statistic is w^T K v / (n m) with K the fixed
+  [n, m] matrix of pairwise wins (1, ties 0.5): exact, without
+  materialising n * m comparisons per resample.
+
+  Args:
+    x_by_task, y_by_task: one [runs] array per task, the same tasks.
+
+  Returns:
+    (probability, lo, hi).
+  """
+  if len(x_by_task) != len(y_by_task) or not len(x_by_task):
+    raise ValueError(f'Need the same tasks for both, got {len(x_by_task)} '
+                     f'and {len(y_by_task)}.')
+  xs, ys = task_arrays(x_by_task), task_arrays(y_by_task)
+  counts = _improvement_counts(seed, reps, tuple(
+      (len(x), len(y)) for x, y in zip(xs, ys, strict=True)))
+  point, boot = 0.0, np.zeros(reps)
+  for x, y, (w, v) in zip(xs, ys, counts, strict=True):
+    wins = (x[:, None] > y[None]) + 0.5 * (x[:, None] == y[None])
+    point += float(wins.mean())
+    # w^T K v in float32 BLAS: every term is a multiple of 0.5 and the sum
+    # is at most n * m * max(n, m) (160,000 for 20 runs), so every partial
+    # sum is exact in float32's 24 bits, in any order: the same numbers as
+    # the integer arithmetic, several times faster.
+    wk = w @ wins.astype(np.float32)
+    boot += np.einsum('ri,ri->r', wk, v).astype(np.float64) / (
+        len(x) * len(y))
+  n = len(x_by_task)
+  return (point / n,) + percentile_interval(boot / n, confidence)
+
+
+@functools.lru_cache(maxsize=8)
+def _improvement_counts(seed, reps, sizes):
+  """Per task, the resample counts (w [reps, n], v [reps, m]) that
+  `probability_of_improvement` draws for `sizes` ((n, m) per task) from
+  `seed`, in its order (task by task, X's runs then Y's).
+
+  The draws depend on the seed and the sizes alone, never on the scores,
+  so every pair of a board with the same run counts draws the same ones:
+  drawn once and shared, the matrix of P(X > Y) is the same, bit for bit,
+  as drawn pair by pair, and the drawing (most of its time) is paid once.
+  Read-only: the arrays are shared between calls.
+  """
+  rng = np.random.default_rng(seed)
+  out = []
+  for n, m in sizes:
+    if n * m * max(n, m) >= 2 ** 23:
+      raise ValueError(f'{n} and {m} runs are too many for the exact float32 '
+                       'sums of probability_of_improvement (at most about 200 '
+                       'runs a task).')
+    w = _resample_counts(rng, n, reps).astype(np.float32)
+    v = _resample_counts(rng, m, reps).astype(np.float32)
+    w.flags.writeable = v.flags.writeable = False
+    out.append((w, v))
+  return tuple(out)
+
+
+def performance_profile(by_task, thresholds):
+  """The fraction of runs, over all tasks, whose score exceeds each
+  threshold (rliable's performance profile; each task weighted equally).
+
+  Args:
+    by_task: one [runs] array per task.
+    thresholds: [K] score levels.
+
+  Returns:
+    [K] fractions.
+  """
+  taus = np.asarray(thresholds, dtype=np.float64)
+  return np.mean([(np.asarray(x, dtype=np.float64).ravel()[:, None]
+                   > taus[None]).mean(0) for x in by_task], axis=0)
+
+
+def performance_profile_band(by_task, thresholds, reps=REPS,
+                             confidence=0.95, seed=0):
+  """The profile's pointwise stratified-bootstrap interval, as rliable's
+  `plot_utils.plot_performance_profiles` shades it: runs resampled within
+  each task.
+
+  Returns:
+    (lo [K], hi [K]).
+  """
+  taus = np.asarray(thresholds, dtype=np.float64)
+  rng = np.random.default_rng(seed)
+  boot = np.zeros((reps, len(taus)))
+  groups = task_arrays(by_task)
+  for g in groups:
+    # Above each tau, per run, then the resampled runs' mean: [reps, K].
+    above = (g[:, None] > taus[None]).astype(np.float64)
+    boot += _resample_counts(rng, len(g), reps) @ above / len(g)
+  boot /= len(groups)
+  alpha = (1 - confidence) / 2
+  lo, hi = np.quantile(boot, [alpha, 1 - alpha], axis=0)
+  return lo, hi

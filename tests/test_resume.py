@@ -1,0 +1,195 @@
+"""A job stopped mid-way resumes from its last checkpoint (launch/sweep/
+resume.py): SIGKILLed and rerun, a sweep ends with the numbers of an
+uninterrupted one, bit for bit; a plug-in without the pair restarts and
+the stop says so; a checkpoint of another config is refused in one line.
+
+Every shipped agent's state is checked in process, at a stop in the middle
+of an episode, in tests/test_train_state.py; here the launcher's side, with
+real processes and signals.
+"""
+
+import glob
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from tests.test_interrupt import _kill_group
+from tests.test_launch import ROOT
+
+NUMBERS = ('returns', 'success', 'lengths', 'env_steps', 'updates')
+
+# A plug-in built on PPO with a state of its own: a generator that jitters
+# its actions. It lists the generator in TRAIN_STATE (docs/plugins.md), so
+# a resume that lost it would act otherwise. `NoPair` hides PPO's pair.
+PLUGIN = textwrap.dedent('''\
+    """Plug-ins for tests/test_resume.py."""
+    import numpy as np
+    from agents.ppo import PPO
+
+
+    class Jitter(PPO):
+      TRAIN_STATE = PPO.TRAIN_STATE + ('rng',)
+
+      def __init__(self, task, seeds, config=None):
+        super().__init__(task, seeds, config)
+        self.rng = np.random.default_rng(list(seeds))
+
+      def act(self, obs, deterministic=False):
+        actions = super().act(obs, deterministic)
+        return actions + 1e-3 * self.rng.standard_normal(actions.shape)
+
+
+    class NoPair(PPO):
+      train_state = load_train_state = None
+    ''')
+
+
+def _command(workdir, methods, *extra):
+  return [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
+          '--config.targets=reacher3/g', f'--config.methods={methods}',
+          '--config.num_seeds=2', '--config.num_workers=2',
+          '--config.episodes=150', f'--workdir={workdir}', *extra]
+
+
+def _env(tmp_path):
+  (tmp_path / 'resume_plugins.py').write_text(PLUGIN)
+  return dict(os.environ, MUJOCO_GL='egl',
+              PYTHONPATH=f'{tmp_path}{os.pathsep}{ROOT}')
+
+
+def _numbers(workdir):
+  out = {}
+  for path in sorted(glob.glob(os.path.join(workdir, 'runs', '*.json'))):
+    with open(path) as f:
+      record = json.load(f)
+    out[os.path.basename(path)] = {k: record[k] for k in NUMBERS}
+  return out
+
+
+def _start(command, tmp_path, env, name):
+  out, err = tmp_path / f'{name}.out', tmp_path / f'{name}.err'
+  with open(out, 'w') as fout, open(err, 'w') as ferr:
+    driver = subprocess.Popen(command, cwd=ROOT, stdout=fout, stderr=ferr,
+                              start_new_session=True, env=env)
+  return driver, err
+
+
+def _wait_for(path_glob, driver, err, seconds=240):
+  deadline = time.time() + seconds
+  while time.time() < deadline and not glob.glob(path_glob):
+    assert driver.poll() is None, err.read_text()[-2000:]
+    time.sleep(0.1)
+  assert glob.glob(path_glob), f'nothing matched {path_glob}'
+
+
+def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
+  env = _env(tmp_path)
+  methods = 'ppo,resume_plugins:Jitter'
+  whole, killed = tmp_path / 'whole', tmp_path / 'killed'
+  subprocess.run(_command(whole, methods), cwd=ROOT, env=env, check=True,
+                 capture_output=True)
+  every = ['--config.checkpoint_seconds=0.3']
+  driver, err = _start(_command(killed, methods, *every), tmp_path, env, 'k')
+  try:
+    # Both jobs train at once (two workers); a checkpoint of each, then a
+    # moment more, so that the kill falls between two of them.
+    _wait_for(str(killed / 'resume' / '*Jitter*.json'), driver, err)
+    _wait_for(str(killed / 'resume' / '*ppo*.json'), driver, err)
+    time.sleep(0.5)
+    os.killpg(driver.pid, signal.SIGKILL)
+    driver.wait(timeout=10)
+  finally:
+    _kill_group(driver)
+  assert not list((killed / 'runs').glob('*.json')), 'a job had finished'
+  summaries = [json.loads(p.read_text())
+               for p in (killed / 'resume').glob('*.json')]
+  assert len(summaries) == 2 and all(
+      0 < s['episodes_done'] < s['episodes_budget'] for s in summaries)
+  rerun = subprocess.run(_command(killed, methods, *every), cwd=ROOT,
+                         env=env, capture_output=True, text=True, check=False)
+  assert rerun.returncode == 0, rerun.stderr[-2000:]
+  assert _numbers(killed) == _numbers(whole) and len(_numbers(whole)) == 2
+  # The per-update metrics too, line for line (those of the updates after
+  # the checkpoint were dropped and made again).
+  for path in (whole / 'metrics').glob('*.jsonl'):
+    assert (killed / 'metrics' / path.name).read_text() == path.read_text()
+  # A finished workdir holds no checkpoint.
+  assert not list((killed / 'resume').iterdir())
+
+
+def test_ctrl_c_says_what_the_checkpoints_keep_and_who_restarts(tmp_path):
+  env = _env(tmp_path)
+  workdir = tmp_path / 'wd'
+  command = _command(workdir, 'ppo,resume_plugins:NoPair',
+                     '--config.checkpoint_seconds=0.3')
+  driver, err = _start(command, tmp_path, env, 'c')
+  try:
+    _wait_for(str(workdir / 'resume' / '*ppo*.json'), driver, err)
+    os.killpg(driver.pid, signal.SIGINT)
+    driver.wait(timeout=20)
+  finally:
+    _kill_group(driver)
+  assert driver.returncode == 130
+  last = err.read_text().replace('\r', '\n').strip().splitlines()[-1]
+  match = re.fullmatch(
+      rf'interrupted: 0 runs kept in {workdir}, and ([\d,]+) of 300 episodes '
+      r'of 1 unfinished job in their checkpoints \(resume_plugins:NoPair: no '
+      r'train_state, so its unfinished jobs restart\); rerun the same '
+      'command to resume', last)
+  assert match, last
+  assert 0 < int(match.group(1).replace(',', '')) < 300
+  # Only PPO's job has a checkpoint: the plug-in without the pair writes
+  # none, and restarts.
+  assert [p.name for p in (workdir / 'resume').glob('*.pt')] == [
+      'reacher3_g__ppo__s0-1.pt']
+
+
+def test_a_checkpoint_of_another_config_is_refused_in_one_line(tmp_path):
+  env = _env(tmp_path)
+  first, other = tmp_path / 'first', tmp_path / 'other'
+  every = '--config.checkpoint_seconds=0.3'
+  driver, err = _start(_command(first, 'ppo', every), tmp_path, env, 'f')
+  try:
+    _wait_for(str(first / 'resume' / '*.json'), driver, err)
+    os.killpg(driver.pid, signal.SIGKILL)
+    driver.wait(timeout=10)
+  finally:
+    _kill_group(driver)
+  # Another workdir of another learning rate, its job's checkpoint taken
+  # from the first: the config it was written under is not this one's.
+  lr = '--config.ppo.learning_rate=1e-4'
+  subprocess.run(_command(other, 'ppo', lr, '--config.episodes=150',
+                          '--config.checkpoint_seconds=0'), cwd=ROOT, env=env,
+                 check=True, capture_output=True)
+  (other / 'resume').mkdir()
+  for path in (first / 'resume').iterdir():
+    shutil.copy(path, other / 'resume' / path.name)
+  for path in (other / 'runs').glob('*.json'):
+    path.unlink()
+  proc = subprocess.run(_command(other, 'ppo', lr), cwd=ROOT, env=env,
+                        capture_output=True, text=True, check=False)
+  assert proc.returncode == 1
+  lines = proc.stderr.strip().splitlines()
+  assert lines[-1].startswith('error: ') and 'another config' in lines[-1], (
+      proc.stderr[-2000:])
+  assert 'Traceback' not in proc.stderr
+
+
+@pytest.mark.parametrize('seconds', ['-1', 'soon'])
+def test_a_bad_checkpoint_interval_is_one_line(tmp_path, seconds):
+  proc = subprocess.run(
+      _command(tmp_path / 'wd', 'ppo', f'--config.checkpoint_seconds={seconds}'),
+      cwd=ROOT, env=_env(tmp_path), capture_output=True, text=True,
+      check=False)
+  assert proc.returncode != 0
+  assert 'Traceback' not in proc.stderr
+  assert 'checkpoint_seconds' in proc.stderr.strip().splitlines()[-1]
+  assert not (tmp_path / 'wd').exists()
