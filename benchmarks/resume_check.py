@@ -5,8 +5,11 @@ can repeat (docs/launcher.md).
         [--checkpoint_seconds=2] [--kill_at=0.7] [--workdir=/tmp/resume_check]
 
 Runs PPO on reacher3/g three ways through `python -m launch.run`:
-uninterrupted (its wall time T); with mid-job checkpoints, SIGKILLed (the
-whole process group) at `kill_at` x T; and the same command rerun. Prints
+uninterrupted (its wall time T, and its number of updates U); with mid-job
+checkpoints, SIGKILLed (the whole process group) once `kill_at` x U updates
+are done (about `kill_at` of its time: a fixed delay would miss the mark
+when the machine's load changes between the runs); and the same command
+rerun. Prints
 T, the rerun's wall time and its ratio to T (the goal: under 0.5 at a kill
 at 70%), and whether the rerun's records equal the uninterrupted ones,
 number for number. Times include each launch's start-up (a few seconds:
@@ -29,7 +32,8 @@ FLAGS = flags.FLAGS
 flags.DEFINE_integer('runs', 4, 'Runs (seeds) of the one job.')
 flags.DEFINE_integer('episodes', 3000, 'Learning episodes per run.')
 flags.DEFINE_float('checkpoint_seconds', 2.0, 'Seconds between checkpoints.')
-flags.DEFINE_float('kill_at', 0.7, 'When to SIGKILL, as a share of T.')
+flags.DEFINE_float('kill_at', 0.7, 'When to SIGKILL, as a share of the '
+                   "uninterrupted run's updates.")
 flags.DEFINE_string('workdir', '/tmp/resume_check', 'Scratch folder '
                     '(emptied first).')
 
@@ -54,6 +58,15 @@ def _numbers(workdir):
   return out
 
 
+def _updates(workdir):
+  """Updates the job has logged so far (a line each in its metrics)."""
+  total = 0
+  for path in glob.glob(os.path.join(workdir, 'metrics', '*.jsonl')):
+    with open(path) as f:
+      total += sum(1 for _ in f)
+  return total
+
+
 def _timed(command, env):
   start = time.time()
   subprocess.run(command, cwd=ROOT, env=env, check=True,
@@ -72,19 +85,26 @@ def main(argv):
         flush=True)
   full = _timed(_command(whole, '--config.checkpoint_seconds=0'), env)
   print(f'uninterrupted: {full:.1f} s', flush=True)
+  updates = _updates(whole)
   driver = subprocess.Popen(_command(killed, every), cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
-  time.sleep(FLAGS.kill_at * full)
+  start = time.time()
+  while _updates(killed) < FLAGS.kill_at * updates:
+    if driver.poll() is not None:
+      raise SystemExit('the run ended before the kill')
+    time.sleep(0.05)
   os.killpg(driver.pid, signal.SIGKILL)
   driver.wait()
+  print(f'SIGKILLed at update {_updates(killed)} of {updates}, '
+        f'{time.time() - start:.1f} s after its start', flush=True)
   summaries = glob.glob(os.path.join(killed, 'resume', '*.json'))
   kept = 0
   for path in summaries:
     with open(path) as f:
       kept += json.load(f)['episodes_done']
-  print(f'SIGKILLed at {FLAGS.kill_at * full:.1f} s; its checkpoints kept '
-        f'{kept:,} of {FLAGS.runs * FLAGS.episodes:,} episodes', flush=True)
+  print(f'its checkpoints kept {kept:,} of {FLAGS.runs * FLAGS.episodes:,} '
+        'episodes', flush=True)
   rerun = _timed(_command(killed, every), env)
   print(f'rerun: {rerun:.1f} s = {rerun / full:.2f} x uninterrupted '
         f'(goal: under 0.5 for a kill at 70%)')

@@ -62,3 +62,16 @@ def test_cost_measures_each_method_against_ppo_in_one_run():
       'ppo', 'ppo@mlp_sharedstd', 'ppo', 'apgt_a0.5@smp']
   # One update of 2 runs x 8 envs x 128 steps.
   assert '2,048 env steps' in lines[0]
+
+
+def test_checkpoint_cost_prints_each_method():
+  proc = subprocess.run(
+      [sys.executable, '-m', 'benchmarks.checkpoint_cost', '--runs=2',
+       '--updates=1', '--methods=ppo,ptf', '--task=reacher3/g'],
+      capture_output=True, text=True, cwd=ROOT, check=False,
+      env=dict(os.environ, MUJOCO_GL='egl'))
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  lines = proc.stdout.splitlines()
+  assert lines[0] == 'reacher3/g, 2 runs, after 1 updates'
+  assert [line.split(':')[0] for line in lines[1:]] == ['ppo', 'ptf']
+  assert all(' MB, ' in line and 'x one update' in line for line in lines[1:])

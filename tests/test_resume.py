@@ -193,3 +193,33 @@ def test_a_bad_checkpoint_interval_is_one_line(tmp_path, seconds):
   assert 'Traceback' not in proc.stderr
   assert 'checkpoint_seconds' in proc.stderr.strip().splitlines()[-1]
   assert not (tmp_path / 'wd').exists()
+
+
+def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path):
+  # The events on disk end where the checkpoint does: the rerun goes on
+  # from there, every episode once, with the record's values.
+  pytest.importorskip('tensorboard')
+  from tests.test_tensorboard import _scalars  # pylint: disable=import-outside-toplevel
+  env = _env(tmp_path)
+  workdir = tmp_path / 'wd'
+  command = _command(workdir, 'ppo', '--config.tensorboard=True',
+                     '--config.checkpoint_seconds=0.3')
+  driver, err = _start(command, tmp_path, env, 't')
+  try:
+    _wait_for(str(workdir / 'resume' / '*.json'), driver, err)
+    time.sleep(0.5)
+    os.killpg(driver.pid, signal.SIGKILL)
+    driver.wait(timeout=10)
+  finally:
+    _kill_group(driver)
+  rerun = subprocess.run(command, cwd=ROOT, env=env, capture_output=True,
+                         text=True, check=False)
+  assert rerun.returncode == 0, rerun.stderr[-2000:]
+  (record_path,) = (workdir / 'runs').glob('*.json')
+  record = json.loads(record_path.read_text())
+  for k, seed in enumerate(record['seeds']):
+    run_dir = workdir / 'tensorboard' / 'reacher3_g' / 'ppo' / f'seed_{seed}'
+    assert len(list(run_dir.glob('events.*'))) == 2  # One file a try.
+    success = _scalars(str(run_dir))['episode/success']
+    assert [s for s, _ in success] == list(range(1, 151))
+    assert [v for _, v in success] == [float(x) for x in record['success'][k]]

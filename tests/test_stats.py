@@ -136,3 +136,24 @@ def test_the_vectorised_iqm_bootstrap_is_bit_for_bit_the_per_resample_one():
          rng.choice(np.linspace(0, 1, 21), size=shape))  # Ties, as rates.
     assert stats.stratified_bootstrap_ci(x) == stats.stratified_bootstrap_ci(
         x, statistic=one_each)
+
+
+def test_the_boards_matrix_equals_probability_of_improvement_pair_by_pair():
+  # The batched matrix (pairs with the same run counts drawn together) is
+  # the pairwise statistic bit for bit, ties and unequal run counts too,
+  # and P(y > x) mirrors P(x > y).
+  rng = np.random.default_rng(3)
+  methods = ['a', 'b', 'c', 'short']
+  data = {m: [np.round(rng.random(7 if m == 'short' else 12), 1)
+              for _ in range(3)] for m in methods}
+  matrix = improvement.improvement_matrix(data, methods, reps=500)
+  for i, x in enumerate(methods):
+    for y in methods[i + 1:]:
+      p, lo, hi = improvement.probability_of_improvement(data[x], data[y],
+                                                         reps=500)
+      assert matrix[x][y] == [p, lo, hi]
+      assert matrix[y][x] == [1 - p, 1 - hi, 1 - lo]
+  with pytest.raises(ValueError, match='not on the same tasks'):
+    improvement.improvement_matrix({'a': data['a'], 'b': data['b'][:2]},
+                                   ['a', 'b'])
+

@@ -589,10 +589,21 @@ class PPO(core.Agent):
       self.optimizer.load_state_dict(state['optimizer'])
     self.num_updates = state['num_updates'].numpy().copy()
 
+  def _saved_state(self, saved=None):
+    """`TRAIN_STATE`, less the rollout buffer between two rollouts of the
+    rollout loop (`saved`: the names a state holds): every row of it is
+    written before it is read again (`observe`), so the future does not
+    depend on it, and it is most of the state (335 MB at 20 runs on
+    insert4/g: `python -m benchmarks.checkpoint_cost`). The segments loop
+    keeps it: its runs' segments are part-filled at any update."""
+    between = self.config.loop == 'rollout' and (
+        self._t == 0 if saved is None else '_buf' not in saved)
+    return tuple(n for n in self.TRAIN_STATE if n != '_buf' or not between)
+
   def train_state(self):
     """Everything needed to continue training exactly (`core.Agent`'s
     docstring): tensors and plain data, for `torch.save`."""
-    return train_state_lib.agent_state(self, self.TRAIN_STATE)
+    return train_state_lib.agent_state(self, self._saved_state())
 
   def load_train_state(self, state):
     """Restores `train_state()`'s tree, in place.
@@ -601,7 +612,9 @@ class PPO(core.Agent):
       ValueError: for a state of another agent, task or seeds, or one that
         does not fit.
     """
-    train_state_lib.load_agent_state(self, self.TRAIN_STATE, state)
+    attributes = state.get('attributes', {}) if isinstance(state, dict) else {}
+    train_state_lib.load_agent_state(self, self._saved_state(attributes),
+                                     state)
 
   def save(self, path, seed_indices=None):
     """Writes a checkpoint; `seed_indices` keeps only those runs."""

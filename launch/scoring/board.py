@@ -134,19 +134,9 @@ def pareto_front(points):
 
 
 def improvement_matrix(final, order, reps=stats.REPS):
-  """{x: {y: [P(x > y), lo, hi]}} of final success, for x != y.
-
-  Each pair is resampled once: P(y > x) = 1 - P(x > y) in every resample,
-  so its interval is the mirror image.
-  """
-  out = {x: {} for x in order}
-  for i, x in enumerate(order):
-    for y in order[i + 1:]:
-      p, lo, hi = improvement_lib.probability_of_improvement(final[x], final[y],
-                                                   reps=reps)
-      out[x][y] = [p, lo, hi]
-      out[y][x] = [1 - p, 1 - hi, 1 - lo]
-  return out
+  """{x: {y: [P(x > y), lo, hi]}} of final success, for x != y
+  (`launch.scoring.improvement.improvement_matrix`)."""
+  return improvement_lib.improvement_matrix(final, order, reps=reps)
 
 
 def _board(tier, protocol, rows, targets, budget_check, reps):

@@ -5,6 +5,7 @@ Written here with numpy for the reason `launch.scoring.stats` gives: rliable
 1.2.0 fails to import against pandas 3.
 """
 
+import collections
 import functools
 
 import numpy as np
@@ -58,6 +59,57 @@ def probability_of_improvement(x_by_task, y_by_task, reps=REPS,
         len(x) * len(y))
   n = len(x_by_task)
   return (point / n,) + percentile_interval(boot / n, confidence)
+
+
+def improvement_matrix(by_method, order, reps=REPS, confidence=0.95, seed=0):
+  """{x: {y: [P(x > y), lo, hi]}} for every pair of `order`, x != y: the
+  board's matrix, equal bit for bit to `probability_of_improvement` pair by
+  pair, with P(y > x) = 1 - P(x > y) in every resample (the mirror image).
+
+  The pairs that draw the same resample counts (the same run counts on
+  every task, `_improvement_counts`) are computed together, task by task:
+  one matrix product per method against all the others, instead of one per
+  pair. The sums are exact in float32 (see `probability_of_improvement`),
+  so the grouping changes no bit.
+
+  Args:
+    by_method: {method: one [runs] array per task}, the same tasks.
+    order: the methods, in the matrix's order.
+  """
+  arrays = {m: task_arrays(by_method[m]) for m in order}
+  groups = collections.defaultdict(list)
+  for i, x in enumerate(order):
+    for y in order[i + 1:]:
+      if len(arrays[x]) != len(arrays[y]):
+        raise ValueError(f'{x} and {y} are not on the same tasks.')
+      groups[tuple((len(a), len(b)) for a, b in zip(
+          arrays[x], arrays[y], strict=True))].append((x, y))
+  out = {x: {} for x in order}
+  for sizes, pairs in groups.items():
+    counts = _improvement_counts(seed, reps, sizes)
+    point = np.zeros(len(pairs))
+    boot = np.zeros((len(pairs), reps))
+    by_x = collections.defaultdict(list)
+    for k, (x, y) in enumerate(pairs):
+      by_x[x].append((k, y))
+    for t, (w, v) in enumerate(counts):
+      n, m = sizes[t]
+      for x, items in by_x.items():
+        ks = [k for k, _ in items]
+        xt = arrays[x][t][:, None]
+        wins = np.stack([(xt > arrays[y][t][None]) + 0.5 * (
+            xt == arrays[y][t][None]) for _, y in items])  # [Y, n, m]
+        point[ks] += wins.mean(axis=(1, 2))
+        wk = w @ wins.astype(np.float32).transpose(1, 0, 2).reshape(n, -1)
+        per = (wk.reshape(reps, len(items), m) * v[:, None, :]).sum(-1)
+        boot[ks] += per.T.astype(np.float64) / (n * m)
+    tasks = len(sizes)
+    for k, (x, y) in enumerate(pairs):
+      p = point[k] / tasks
+      lo, hi = percentile_interval(boot[k] / tasks, confidence)
+      out[x][y] = [float(p), lo, hi]
+      out[y][x] = [1 - float(p), 1 - hi, 1 - lo]
+  return out
 
 
 @functools.lru_cache(maxsize=8)

@@ -40,6 +40,7 @@ and its rollout take.
 """
 
 import importlib
+import math
 import os
 import shutil
 import time
@@ -138,7 +139,9 @@ class JobWriter:
     # buffered scalars does not wait on its thread at every event.
     self._writers = [
         SummaryWriter(run_logdir(workdir, job.target, job.method, seed),
-                      max_queue=1000, flush_secs=flush_seconds)
+                      max_queue=1000, flush_secs=(
+                          flush_seconds if math.isfinite(flush_seconds)
+                          else FLUSH_SECONDS))
         for seed in job.seeds]
     # Per run: (tag, value, step, wall time) not yet handed to its writer.
     self._pending = [[] for _ in range(num_runs)]
