@@ -11,6 +11,7 @@ real processes and signals.
 import glob
 import json
 import os
+import random
 import re
 import shutil
 import signal
@@ -90,20 +91,27 @@ def _wait_for(path_glob, driver, err, seconds=240):
   assert glob.glob(path_glob), f'nothing matched {path_glob}'
 
 
+# One job each, all training at once (a worker each): the kill falls in
+# the middle of every one of them.
+METHODS = ('ppo', 'apgt_a0.5', 'ptf', 'ppo_smp', 'resume_plugins:Jitter')
+
+
 def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
   env = _env(tmp_path)
-  methods = 'ppo,resume_plugins:Jitter'
+  methods = ','.join(METHODS)
+  workers = f'--config.num_workers={len(METHODS)}'
   whole, killed = tmp_path / 'whole', tmp_path / 'killed'
-  subprocess.run(_command(whole, methods), cwd=ROOT, env=env, check=True,
-                 capture_output=True)
-  every = ['--config.checkpoint_seconds=0.3']
+  subprocess.run(_command(whole, methods, workers), cwd=ROOT, env=env,
+                 check=True, capture_output=True)
+  every = [workers, '--config.checkpoint_seconds=0.3']
   driver, err = _start(_command(killed, methods, *every), tmp_path, env, 'k')
   try:
-    # Both jobs train at once (two workers); a checkpoint of each, then a
-    # moment more, so that the kill falls between two of them.
-    _wait_for(str(killed / 'resume' / '*Jitter*.json'), driver, err)
-    _wait_for(str(killed / 'resume' / '*ppo*.json'), driver, err)
-    time.sleep(0.5)
+    # A checkpoint of every job, then a random moment more, so that the
+    # kill falls at some update of each, between two checkpoints.
+    for method in METHODS:
+      key = method.replace(':', '-')
+      _wait_for(str(killed / 'resume' / f'*__{key}__*.json'), driver, err)
+    time.sleep(random.uniform(0.0, 1.0))
     os.killpg(driver.pid, signal.SIGKILL)
     driver.wait(timeout=10)
   finally:
@@ -111,12 +119,13 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
   assert not list((killed / 'runs').glob('*.json')), 'a job had finished'
   summaries = [json.loads(p.read_text())
                for p in (killed / 'resume').glob('*.json')]
-  assert len(summaries) == 2 and all(
+  assert len(summaries) == len(METHODS) and all(
       0 < s['episodes_done'] < s['episodes_budget'] for s in summaries)
   rerun = subprocess.run(_command(killed, methods, *every), cwd=ROOT,
                          env=env, capture_output=True, text=True, check=False)
   assert rerun.returncode == 0, rerun.stderr[-2000:]
-  assert _numbers(killed) == _numbers(whole) and len(_numbers(whole)) == 2
+  assert len(_numbers(whole)) == len(METHODS)
+  assert _numbers(killed) == _numbers(whole)
   # The per-update metrics too, line for line (those of the updates after
   # the checkpoint were dropped and made again).
   for path in (whole / 'metrics').glob('*.jsonl'):
