@@ -54,6 +54,9 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               # The control networks (PPO on the MLP with the
                               # modular nets' normaliser, or their std).
                               'ppo@mlp_featnorm', 'ppo@mlp_sharedstd')
+# Rows of the paper tier that the ladder does not have yet: the paper's
+# method on the SMP network (issue 34's rows, a tier at a time).
+PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp')
 
 
 def _default_set_sha256():
@@ -94,7 +97,8 @@ def test_ladder_reference_scores_hold_the_hard_property():
 
 def test_reference_scores_of_both_protocols_are_complete():
   for sub, protocol, methods in (('', 'gae', ALL_METHODS[:6]),
-                                 ('paper_protocol', 'paper', TIER_METHODS)):
+                                 ('paper_protocol', 'paper',
+                                  TIER_METHODS + PAPER_ONLY)):
     for name in ('reacher3', 'reacher4', 'insert3', 'insert4'):
       with open(os.path.join(baselines.SCORES_DIR, sub,
                              name + '.json')) as f:

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from launch.sweep import machine
-from launch import reproduce
+from launch.sweep import reproduce
 from tests.test_launch import ROOT, _cli, _report
 
 TINY = ('--config=configs/reacher3.py', '--config.num_seeds=2',
