@@ -70,6 +70,23 @@ def plot(boards, path):
   plots.save(fig, path)
 
 
+def _labelled(points, front, dx=0.22, dy=0.03):
+  """The indices of (cost, success) `points` to name: the Pareto front's
+  first, then the others by success, each only where no named point lies
+  within `dx` (in log10 of the cost) and `dy` (in success) of it, so that
+  no two names overlap in the crowd near 1x."""
+  order = list(front) + sorted((k for k in range(len(points))
+                                if k not in front),
+                               key=lambda k: -points[k][1])
+  named = []
+  for k in order:
+    x, y = np.log10(points[k][0]), points[k][1]
+    if k in front or all(abs(x - np.log10(points[j][0])) > dx
+                         or abs(y - points[j][1]) > dy for j in named):
+      named.append(k)
+  return set(named)
+
+
 def plot_cost(boards, path):
   """Per tier with measured costs: each ranked row's final success (IQM
   and interval) against its cost ratio to MLP PPO, on a log scale, with
@@ -86,15 +103,22 @@ def plot_cost(boards, path):
     rows = [r for r in b['rows'] if r.get('cost')]
     points = [(r['cost'], r['final'][0]) for r in rows]
     front = board.pareto_front(points)
+    named = _labelled(points, front)
     for k, r in enumerate(rows):
       color = plots.method_color(r['method'])
       x, y = points[k]
       ax.errorbar([x], [y], yerr=[[y - r['final'][1]], [r['final'][2] - y]],
                   fmt='o', color=color, markersize=5, capsize=2,
                   linewidth=1)
-      ax.annotate(r['method'], (x, y), xytext=(4, 3),
-                  textcoords='offset points', fontsize=6.5,
-                  fontweight='bold' if k in front else 'normal')
+      if k in named:
+        ax.annotate(r['method'], (x, y), xytext=(4, 3),
+                    textcoords='offset points', fontsize=6.5,
+                    fontweight='bold' if k in front else 'normal')
+    if len(named) < len(rows):
+      ax.text(0.99, 0.08, f'{len(rows) - len(named)} rows unnamed where '
+              'their names would overlap (leaderboard.md has each)',
+              transform=ax.transAxes, fontsize=6.5, ha='right',
+              color='#555555')
     fx = [points[k][0] for k in front]
     fy = [points[k][1] for k in front]
     ax.step(fx + [max(p[0] for p in points) * 1.15], fy + [fy[-1]],
