@@ -232,3 +232,17 @@ def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path):
     success = _scalars(str(run_dir))['episode/success']
     assert [s for s, _ in success] == list(range(1, 151))
     assert [v for _, v in success] == [float(x) for x in record['success'][k]]
+
+
+def test_only_finished_jobs_lose_their_checkpoints(tmp_path):
+  # A rerun that trains fewer methods (or batches seeds otherwise) keeps
+  # the checkpoints of the jobs it does not run, for the sweep that does.
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  (tmp_path / 'resume').mkdir()
+  (tmp_path / 'runs').mkdir()
+  for name in ('done.pt', 'done.json', 'other.pt', 'other.json'):
+    (tmp_path / 'resume' / name).write_text('x')
+  (tmp_path / 'runs' / 'done.json').write_text('{}')
+  resume.remove_finished(str(tmp_path))
+  assert sorted(p.name for p in (tmp_path / 'resume').iterdir()) == [
+      'other.json', 'other.pt']

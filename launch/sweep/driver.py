@@ -144,9 +144,7 @@ def _train(experiment, workdir, plain, launcher):
   start = time.time()
   progress = progress_lib.Progress(jobs, config.episodes, done_runs=done)
 
-  # A checkpoint of a job that is no longer pending (finished, or batched
-  # otherwise than now) is never read again.
-  resume.remove_stale(workdir, jobs)
+  resume.remove_finished(workdir)
   resume.check(workdir, jobs, plain)
 
   def finished(job, record, checkpoint):

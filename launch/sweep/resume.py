@@ -14,7 +14,9 @@ Both are written atomically, the `.pt` first, so a SIGKILL at any moment
 leaves the last whole checkpoint. A rerun continues each unfinished job
 from its checkpoint, and the finished result equals an uninterrupted run's
 bit for bit on the same CPU (tests/test_resume.py). A job's checkpoint is
-deleted once its result is written, so a finished workdir holds none.
+deleted once its result is written, so a finished workdir holds none; that
+of a job a rerun does not run (another method, another batch of seeds) is
+kept for the sweep that does.
 
 The file holds tensors and plain data only and is read with
 `torch.load(weights_only=True)`. A checkpoint written under another config
@@ -117,13 +119,14 @@ def remove(workdir, job):
       pass
 
 
-def remove_stale(workdir, pending):
-  """Deletes the checkpoints of jobs that are not `pending` (a finished
-  job's, or one batched otherwise than this sweep batches)."""
-  keep = {job.key for job in pending}
+def remove_finished(workdir):
+  """Deletes the checkpoints of jobs whose result is written (a stop
+  between the result and the checkpoint's removal leaves one). Those of
+  jobs this sweep does not run (other methods, or other batches of seeds)
+  are kept for the sweep that does."""
   for path in glob.glob(os.path.join(workdir, DIR, '*')):
     stem = os.path.basename(path).rsplit('.', 1)[0]
-    if stem not in keep:
+    if os.path.exists(os.path.join(workdir, 'runs', stem + '.json')):
       os.remove(path)
 
 
