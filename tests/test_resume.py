@@ -204,16 +204,19 @@ def test_a_bad_checkpoint_interval_is_one_line(tmp_path, seconds):
   assert not (tmp_path / 'wd').exists()
 
 
-def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path):
+@pytest.mark.parametrize('first_with_key', [True, False])
+def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path,
+                                                          first_with_key):
   # The events on disk end where the checkpoint does: the rerun goes on
-  # from there, every episode once, with the record's values.
+  # from there, every episode once, with the record's values. Turned on
+  # only for the rerun, the curves start at the checkpoint's episode.
   pytest.importorskip('tensorboard')
   from tests.test_tensorboard import _scalars  # pylint: disable=import-outside-toplevel
   env = _env(tmp_path)
   workdir = tmp_path / 'wd'
-  command = _command(workdir, 'ppo', '--config.tensorboard=True',
-                     '--config.checkpoint_seconds=0.3')
-  driver, err = _start(command, tmp_path, env, 't')
+  key = ['--config.tensorboard=True', '--config.checkpoint_seconds=0.3']
+  first = key if first_with_key else key[1:]
+  driver, err = _start(_command(workdir, 'ppo', *first), tmp_path, env, 't')
   try:
     _wait_for(str(workdir / 'resume' / '*.json'), driver, err)
     time.sleep(0.5)
@@ -221,17 +224,29 @@ def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path):
     driver.wait(timeout=10)
   finally:
     _kill_group(driver)
-  rerun = subprocess.run(command, cwd=ROOT, env=env, capture_output=True,
-                         text=True, check=False)
+  kept = torch_load_done(workdir)
+  rerun = subprocess.run(_command(workdir, 'ppo', *key), cwd=ROOT, env=env,
+                         capture_output=True, text=True, check=False)
   assert rerun.returncode == 0, rerun.stderr[-2000:]
   (record_path,) = (workdir / 'runs').glob('*.json')
   record = json.loads(record_path.read_text())
   for k, seed in enumerate(record['seeds']):
     run_dir = workdir / 'tensorboard' / 'reacher3_g' / 'ppo' / f'seed_{seed}'
-    assert len(list(run_dir.glob('events.*'))) == 2  # One file a try.
+    assert len(list(run_dir.glob('events.*'))) == (2 if first_with_key else 1)
     success = _scalars(str(run_dir))['episode/success']
-    assert [s for s, _ in success] == list(range(1, 151))
-    assert [v for _, v in success] == [float(x) for x in record['success'][k]]
+    start = 0 if first_with_key else kept[k]
+    assert [s for s, _ in success] == list(range(start + 1, 151))
+    assert [v for _, v in success] == [float(x)
+                                       for x in record['success'][k][start:]]
+
+
+def torch_load_done(workdir):
+  """Each run's learning episodes at the last checkpoint (`done_count`)."""
+  import torch  # pylint: disable=import-outside-toplevel
+  from agents import train_state  # pylint: disable=import-outside-toplevel
+  (path,) = (workdir / 'resume').glob('*.pt')
+  loop = train_state.decode(torch.load(path, weights_only=True)['loop'])
+  return [int(x) for x in loop['counters']['done_count']]
 
 
 def test_only_finished_jobs_lose_their_checkpoints(tmp_path):

@@ -117,6 +117,17 @@ def _checkpoint_bytes(agent):
       return f.read()
 
 
+def _board_counters(updates, config):
+  """A TensorBoard writer's counters for a job resumed with the key that
+  its checkpoint was written without: each run's episodes and learning
+  updates so far, from the per-update records (on the segments loop, an
+  update of some runs only counts for all that had episodes to go)."""
+  done = np.asarray(updates['episodes_done'], dtype=np.int64).reshape(
+      len(updates['episodes_done']), -1)
+  return {'episodes': done[-1] if len(done) else 0,
+          'updates': (done < config['episodes']).sum(0) if len(done) else 0}
+
+
 def _tensorboard_writer(job, config, metrics_path, counters, checkpointed):
   """The job's TensorBoard writer (`launch.sweep.tensorboard_log`), or None.
 
@@ -181,8 +192,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   if saved is not None:
     updates, tally = saved['updates'], saved['tally']
     start -= saved['wall_seconds']
-  board = _tensorboard_writer(job, config, metrics_path,
-                              saved and saved['board'],
+  counters = saved and (saved['board'] or _board_counters(updates, config))
+  board = _tensorboard_writer(job, config, metrics_path, counters,
                               checkpoints is not None)
   metrics_file = None
   if metrics_path:
