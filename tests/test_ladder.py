@@ -55,8 +55,9 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               # modular nets' normaliser, or their std).
                               'ppo@mlp_featnorm', 'ppo@mlp_sharedstd')
 # Rows of the paper tier that the ladder does not have yet: the paper's
-# method on the SMP network (issue 34's rows, a tier at a time).
-PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp')
+# method on the SMP network and the third control (issue 34's rows, a tier
+# at a time).
+PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp', 'ppo@mlp_featnorm_sharedstd')
 
 
 def _default_set_sha256():
