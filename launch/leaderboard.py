@@ -1,7 +1,7 @@
 """Every method ranked per tier, with intervals: the suite's leaderboard.
 
     python -m launch.leaderboard REPORTS_OR_WORKDIRS... [--names=...] [--out=DIR]
-    python -m launch.leaderboard --references [WORKDIR...] [--out=DIR]
+    python -m launch.leaderboard [WORKDIR...] --references [--out=DIR]
 
 Inputs are reports (`report.json`, `ref:NAME`) or workdirs; `--references`
 adds the shipped reference scores of both tiers, so that a user's own
@@ -61,8 +61,8 @@ def main(argv):
     inputs += board_rows.reference_inputs()
   if not inputs:
     raise SystemExit('error: give reports or workdirs, or --references '
-                     '(e.g. python -m launch.leaderboard --references '
-                     'WORKDIR).')
+                     '(e.g. python -m launch.leaderboard WORKDIR '
+                     '--references).')
   try:
     boards = board.build(inputs, names=flags.FLAGS.names,
                    budget_check=flags.FLAGS.budget_check)

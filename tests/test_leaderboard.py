@@ -359,7 +359,9 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
     assert ('PYTHONPATH=. python -m launch.run --config=configs/tier.py:ladder'
             ' --config.methods=kickstart:Kickstart --workdir=workdir/'
             'kick_ladder') in text, doc
-    assert ('python -m launch.leaderboard --references workdir/kick_ladder '
+    # The workdir before the flag: `--references WORKDIR` reads as a flag
+    # with a value, which it is not.
+    assert ('python -m launch.leaderboard workdir/kick_ladder --references '
             '--out=board') in text, doc
   (tmp_path / 'kickstart.py').write_text(markdown_modules()['kickstart.py'])
   proc = _run(['--config=configs/tier.py:ladder',
@@ -368,7 +370,7 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
                '--config.episodes=5', '--config.ppo.rollout_length=16',
                '--config.ppo.num_envs=2'], tmp_path)
   assert proc.returncode == 0, proc.stderr[-3000:]
-  proc = _run(['--references', 'workdir/kick_ladder', '--out=board'],
+  proc = _run(['workdir/kick_ladder', '--references', '--out=board'],
               tmp_path, 'launch.leaderboard')
   assert proc.returncode == 0, proc.stderr[-3000:]
   lines = proc.stdout.strip().splitlines()
@@ -379,7 +381,7 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
                              'reference budget') and 'configs/tier.py:ladder'
              in line for line in lines), lines
   assert len(lines) < 10
-  proc = _run(['--references', 'workdir/kick_ladder', '--out=board',
+  proc = _run(['workdir/kick_ladder', '--references', '--out=board',
                '--nobudget_check'], tmp_path, 'launch.leaderboard')
   assert proc.returncode == 0, proc.stderr[-3000:]
   with open(os.path.join(ROOT, 'baselines', 'scores', 'ladder.json')) as f:
