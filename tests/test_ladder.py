@@ -52,12 +52,12 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               'modular_finetune_smp',
                               'modular_finetune_transformer',
                               # The control networks (PPO on the MLP with the
-                              # modular nets' normaliser, or their std).
-                              'ppo@mlp_featnorm', 'ppo@mlp_sharedstd')
+                              # modular nets' normaliser, their std, or both).
+                              'ppo@mlp_featnorm', 'ppo@mlp_sharedstd',
+                              'ppo@mlp_featnorm_sharedstd')
 # Rows of the paper tier that the ladder does not have yet: the paper's
-# method on the SMP network and the third control (issue 34's rows, a tier
-# at a time).
-PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp', 'ppo@mlp_featnorm_sharedstd')
+# method on the SMP network (issue 34's rows, a tier at a time).
+PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp')
 
 
 def _default_set_sha256():
