@@ -12,6 +12,7 @@ import pytest
 import torch
 
 import agents
+import baselines
 from agents import architectures
 from agents.normalizer import FeatureNormalizer
 from agents.normalizer import RunningNormalizer
@@ -299,11 +300,17 @@ def test_claims_judge_the_transfer_claim_on_smp_against_ppo_smp():
                                                  pytest.approx(-0.2))
   assert len(rows) == 2 * 2 * 2  # Two methods, two tables, two phases.
   assert all(r['claim'].startswith('on smp') for r in rows)
-  # Without the smp rows, the text says the claim is not judged, and how
-  # to make them.
-  text, _ = claims.claims_of(['ref:paper_protocol/reacher3',
-                              'ref:paper_protocol/reacher4'])
+  # Without the smp rows (the GAE protocol's references have none), the
+  # text says the claim is not judged, and how to make them.
+  text, _ = claims.claims_of([
+      os.path.join(baselines.SCORES_DIR, f'{name}.json')
+      for name in ('reacher3', 'reacher4')])
   assert ('"on smp: alpha 0.25 and 0.5 beat PPO on smp" is not judged: no '
           'apgt_a0.25@smp, apgt_a0.5@smp runs (python -m launch.run '
-          '--config=configs/tier.py:paper --config.methods=apgt_a0.25@smp,'
-          'apgt_a0.5@smp).') in text
+          '--config=configs/tier.py:paper,gae --config.methods='
+          'apgt_a0.25@smp,apgt_a0.5@smp).') in text
+  # With them (the paper protocol's references), it is judged.
+  text, _ = claims.claims_of(['ref:paper_protocol/reacher3',
+                              'ref:paper_protocol/reacher4'])
+  assert 'is not judged: no apgt_a0.25@smp' not in text
+  assert '| on smp: alpha 0.25 and 0.5 beat PPO on smp | III | 40% |' in text
