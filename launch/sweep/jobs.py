@@ -3,8 +3,9 @@
 `run_job` is what a local worker process or a Ray task executes. It returns
 the job's record (every run's learning episodes and, for transfer agents,
 every update's selected source) and the job's checkpoint as bytes; the
-driver writes both atomically, so a job is either recorded whole or redone
-on resume. Runs are deterministic given their seeds, bit for bit on one
+driver writes both atomically, so a job is either recorded whole or, on
+resume, continued from its last mid-job checkpoint (`launch.sweep.resume`,
+written by the job itself) or redone. Runs are deterministic given their seeds, bit for bit on one
 machine (`launch.sweep.machine`: the record holds its CPU and versions).
 """
 
@@ -161,9 +162,12 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
     job: a `launch.sweep.experiment.Job`.
     config: the experiment config as a plain dict.
     metrics_path: optional JSON-lines file; one line per update is appended
-      while training (the file starts afresh: a redone job starts over).
-      With `config['tensorboard']`, the runs' TensorBoard events go to the
-      `tensorboard/` folder beside its folder (the workdir's).
+      while training (the file starts afresh where the job starts over, and
+      keeps the lines up to the checkpoint where it resumes). It names the
+      workdir, where the job's mid-job checkpoints go (`resume/`, every
+      `config['checkpoint_seconds']`, `launch.sweep.resume`) and, with
+      `config['tensorboard']`, the runs' TensorBoard events (`tensorboard/`);
+      without it the job writes neither (a Ray task).
     progress: optional queue; gets `(job.key, 0, 0)` as training starts
       and `(job.key, episodes, successes)` as learning episodes end.
     num_threads: optional torch intra-op threads (1 when workers share the
