@@ -255,7 +255,8 @@ def test_only_finished_jobs_lose_their_checkpoints(tmp_path):
   from launch.sweep import resume  # pylint: disable=import-outside-toplevel
   (tmp_path / 'resume').mkdir()
   (tmp_path / 'runs').mkdir()
-  for name in ('done.pt', 'done.json', 'other.pt', 'other.json'):
+  for name in ('done.pt', 'done.json', 'other.pt', 'other.json',
+               '.tmp-cut.pt'):
     (tmp_path / 'resume' / name).write_text('x')
   (tmp_path / 'runs' / 'done.json').write_text('{}')
   resume.remove_finished(str(tmp_path))

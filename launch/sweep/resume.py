@@ -121,13 +121,19 @@ def remove(workdir, job):
 
 def remove_finished(workdir):
   """Deletes the checkpoints of jobs whose result is written (a stop
-  between the result and the checkpoint's removal leaves one). Those of
-  jobs this sweep does not run (other methods, or other batches of seeds)
-  are kept for the sweep that does."""
+  between the result and the checkpoint's removal leaves one), and the
+  half-written files of cut writes. Those of jobs this sweep does not run
+  (other methods, or other batches of seeds) are kept for the sweep that
+  does."""
   for path in glob.glob(os.path.join(workdir, DIR, '*')):
     stem = os.path.basename(path).rsplit('.', 1)[0]
     if os.path.exists(os.path.join(workdir, 'runs', stem + '.json')):
       os.remove(path)
+  # A write that a SIGKILL cut short leaves its temporary file (the
+  # checkpoint it would have replaced is whole); the sweep holds the
+  # workdir's lock, so no writer of this workdir is running now.
+  for path in glob.glob(os.path.join(workdir, DIR, '.tmp-*')):
+    os.remove(path)
 
 
 def check(workdir, pending, config):
