@@ -29,13 +29,6 @@ from absl import app
 from absl import flags
 
 FLAGS = flags.FLAGS
-flags.DEFINE_integer('runs', 4, 'Runs (seeds) of the one job.')
-flags.DEFINE_integer('episodes', 3000, 'Learning episodes per run.')
-flags.DEFINE_float('checkpoint_seconds', 2.0, 'Seconds between checkpoints.')
-flags.DEFINE_float('kill_at', 0.7, 'When to SIGKILL, as a share of the '
-                   "uninterrupted run's updates.")
-flags.DEFINE_string('workdir', '/tmp/resume_check', 'Scratch folder '
-                    '(emptied first).')
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NUMBERS = ('returns', 'success', 'lengths', 'env_steps', 'updates')
@@ -49,7 +42,8 @@ def _command(workdir, *extra):
           *extra]
 
 
-def _numbers(workdir):
+def numbers(workdir):
+  """{record file: the numbers a resume must keep} of a workdir's runs."""
   out = {}
   for path in sorted(glob.glob(os.path.join(workdir, 'runs', '*.json'))):
     with open(path) as f:
@@ -108,7 +102,7 @@ def main(argv):
   rerun = _timed(_command(killed, every), env)
   print(f'rerun: {rerun:.1f} s = {rerun / full:.2f} x uninterrupted '
         f'(goal: under 0.5 for a kill at 70%)')
-  same = _numbers(killed) == _numbers(whole) and bool(_numbers(whole))
+  same = numbers(killed) == numbers(whole) and bool(numbers(whole))
   print('the rerun\'s records equal the uninterrupted ones: '
         + ('yes' if same else 'NO'))
   if not same:
@@ -116,4 +110,14 @@ def main(argv):
 
 
 if __name__ == '__main__':
+  # Here, not at import: tests/test_resume.py reads `numbers` from this
+  # module, beside other modules' flags.
+  flags.DEFINE_integer('runs', 4, 'Runs (seeds) of the one job.')
+  flags.DEFINE_integer('episodes', 3000, 'Learning episodes per run.')
+  flags.DEFINE_float('checkpoint_seconds', 2.0,
+                     'Seconds between checkpoints.')
+  flags.DEFINE_float('kill_at', 0.7, 'When to SIGKILL, as a share of the '
+                     "uninterrupted run's updates.")
+  flags.DEFINE_string('workdir', '/tmp/resume_check', 'Scratch folder '
+                      '(emptied first).')
   app.run(main)

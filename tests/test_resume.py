@@ -22,10 +22,9 @@ import time
 
 import pytest
 
+from benchmarks.resume_check import numbers
 from tests.test_interrupt import _kill_group
 from tests.test_launch import ROOT
-
-NUMBERS = ('returns', 'success', 'lengths', 'env_steps', 'updates')
 
 # A plug-in built on PPO with a state of its own: a generator that jitters
 # its actions. It lists the generator in TRAIN_STATE (docs/plugins.md), so
@@ -66,15 +65,6 @@ def _env(tmp_path):
               PYTHONPATH=f'{tmp_path}{os.pathsep}{ROOT}')
 
 
-def _numbers(workdir):
-  out = {}
-  for path in sorted(glob.glob(os.path.join(workdir, 'runs', '*.json'))):
-    with open(path) as f:
-      record = json.load(f)
-    out[os.path.basename(path)] = {k: record[k] for k in NUMBERS}
-  return out
-
-
 def _start(command, tmp_path, env, name):
   out, err = tmp_path / f'{name}.out', tmp_path / f'{name}.err'
   with open(out, 'w') as fout, open(err, 'w') as ferr:
@@ -91,12 +81,29 @@ def _wait_for(path_glob, driver, err, seconds=240):
   assert glob.glob(path_glob), f'nothing matched {path_glob}'
 
 
+def _stop(command, tmp_path, env, name, globs, signum=signal.SIGKILL,
+          delay=0.0):
+  """Starts `command`, waits until a file matches each of `globs`, then
+  `delay` seconds more, and sends `signum` to its process group; returns
+  (the ended driver, its stderr file)."""
+  driver, err = _start(command, tmp_path, env, name)
+  try:
+    for path_glob in globs:
+      _wait_for(str(path_glob), driver, err)
+    time.sleep(delay)
+    os.killpg(driver.pid, signum)
+    driver.wait(timeout=20)
+  finally:
+    _kill_group(driver)
+  return driver, err
+
+
 # One job each, all training at once (a worker each): the kill falls in
 # the middle of every one of them.
 METHODS = ('ppo', 'apgt_a0.5', 'ptf', 'ppo_smp', 'resume_plugins:Jitter')
 
 
-def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
+def test_a_sigkilled_sweep_resumes_to_the_uninterruptednumbers(tmp_path):
   env = _env(tmp_path)
   methods = ','.join(METHODS)
   workers = f'--config.num_workers={len(METHODS)}'
@@ -104,18 +111,11 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
   subprocess.run(_command(whole, methods, workers), cwd=ROOT, env=env,
                  check=True, capture_output=True)
   every = [workers, '--config.checkpoint_seconds=0.3']
-  driver, err = _start(_command(killed, methods, *every), tmp_path, env, 'k')
-  try:
-    # A checkpoint of every job, then a random moment more, so that the
-    # kill falls at some update of each, between two checkpoints.
-    for method in METHODS:
-      key = method.replace(':', '-')
-      _wait_for(str(killed / 'resume' / f'*__{key}__*.json'), driver, err)
-    time.sleep(random.uniform(0.0, 1.0))
-    os.killpg(driver.pid, signal.SIGKILL)
-    driver.wait(timeout=10)
-  finally:
-    _kill_group(driver)
+  # A checkpoint of every job, then a random moment more, so that the kill
+  # falls at some update of each, between two checkpoints.
+  _stop(_command(killed, methods, *every), tmp_path, env, 'k',
+        [killed / 'resume' / f'*__{m.replace(":", "-")}__*.json'
+         for m in METHODS], delay=random.uniform(0.0, 1.0))
   assert not list((killed / 'runs').glob('*.json')), 'a job had finished'
   summaries = [json.loads(p.read_text())
                for p in (killed / 'resume').glob('*.json')]
@@ -124,8 +124,8 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterrupted_numbers(tmp_path):
   rerun = subprocess.run(_command(killed, methods, *every), cwd=ROOT,
                          env=env, capture_output=True, text=True, check=False)
   assert rerun.returncode == 0, rerun.stderr[-2000:]
-  assert len(_numbers(whole)) == len(METHODS)
-  assert _numbers(killed) == _numbers(whole)
+  assert len(numbers(whole)) == len(METHODS)
+  assert numbers(killed) == numbers(whole)
   # The per-update metrics too, line for line (those of the updates after
   # the checkpoint were dropped and made again).
   for path in (whole / 'metrics').glob('*.jsonl'):
@@ -139,13 +139,8 @@ def test_ctrl_c_says_what_the_checkpoints_keep_and_who_restarts(tmp_path):
   workdir = tmp_path / 'wd'
   command = _command(workdir, 'ppo,resume_plugins:NoPair',
                      '--config.checkpoint_seconds=0.3')
-  driver, err = _start(command, tmp_path, env, 'c')
-  try:
-    _wait_for(str(workdir / 'resume' / '*ppo*.json'), driver, err)
-    os.killpg(driver.pid, signal.SIGINT)
-    driver.wait(timeout=20)
-  finally:
-    _kill_group(driver)
+  driver, err = _stop(command, tmp_path, env, 'c',
+                      [workdir / 'resume' / '*ppo*.json'], signal.SIGINT)
   assert driver.returncode == 130
   last = err.read_text().replace('\r', '\n').strip().splitlines()[-1]
   match = re.fullmatch(
@@ -165,13 +160,8 @@ def test_a_checkpoint_of_another_config_is_refused_in_one_line(tmp_path):
   env = _env(tmp_path)
   first, other = tmp_path / 'first', tmp_path / 'other'
   every = '--config.checkpoint_seconds=0.3'
-  driver, err = _start(_command(first, 'ppo', every), tmp_path, env, 'f')
-  try:
-    _wait_for(str(first / 'resume' / '*.json'), driver, err)
-    os.killpg(driver.pid, signal.SIGKILL)
-    driver.wait(timeout=10)
-  finally:
-    _kill_group(driver)
+  _stop(_command(first, 'ppo', every), tmp_path, env, 'f',
+        [first / 'resume' / '*.json'])
   # Another workdir of another learning rate, its job's checkpoint taken
   # from the first: the config it was written under is not this one's.
   lr = '--config.ppo.learning_rate=1e-4'
@@ -216,14 +206,8 @@ def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path,
   workdir = tmp_path / 'wd'
   key = ['--config.tensorboard=True', '--config.checkpoint_seconds=0.3']
   first = key if first_with_key else key[1:]
-  driver, err = _start(_command(workdir, 'ppo', *first), tmp_path, env, 't')
-  try:
-    _wait_for(str(workdir / 'resume' / '*.json'), driver, err)
-    time.sleep(0.5)
-    os.killpg(driver.pid, signal.SIGKILL)
-    driver.wait(timeout=10)
-  finally:
-    _kill_group(driver)
+  _stop(_command(workdir, 'ppo', *first), tmp_path, env, 't',
+        [workdir / 'resume' / '*.json'], delay=0.5)
   kept = torch_load_done(workdir)
   rerun = subprocess.run(_command(workdir, 'ppo', *key), cwd=ROOT, env=env,
                          capture_output=True, text=True, check=False)
