@@ -157,3 +157,56 @@ def test_the_boards_matrix_equals_probability_of_improvement_pair_by_pair():
     improvement.improvement_matrix({'a': data['a'], 'b': data['b'][:2]},
                                    ['a', 'b'])
 
+
+
+def test_trim_mean_is_scipys_bit_for_bit():
+  # The judging commands use this numpy copy of scipy's steps, to spare
+  # scipy.stats' import: the same numbers, ties and odd sizes included.
+  scipy_stats = pytest.importorskip('scipy.stats')
+  rng = np.random.default_rng(11)
+  for k in range(20):
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 5)))
+    x = (rng.uniform(size=shape) if k % 2 else
+         rng.choice(np.linspace(0, 1, 21), size=shape))
+    for axis in (0, 1):
+      assert np.array_equal(stats.trim_mean(x, 0.25, axis),
+                            scipy_stats.trim_mean(x, 0.25, axis=axis))
+    assert stats.iqm(x) == float(scipy_stats.trim_mean(x.ravel(), 0.25))
+  with pytest.raises(ValueError, match='Proportion too big'):
+    stats.trim_mean(np.ones(4), 0.75)
+
+
+def test_a_paired_difference_resamples_as_brute_force_after_other_rows():
+  # The board shares each row's resampled IQMs between its interval and
+  # its differences (`bootstrap_iqms`, cached): a paired difference must
+  # still be the paired bootstrap, resample by resample, whatever was
+  # computed before it.
+  rng = np.random.default_rng(5)
+  a, b, c = ([rng.uniform(size=n) for n in (6, 9)] for _ in range(3))
+  stats.aggregate_iqm(a, reps=300)
+  stats.aggregate_iqm_difference(c, a, reps=300)
+  diff, lo, hi = stats.aggregate_iqm_difference(a, b, reps=300)
+  draws = np.random.default_rng(0)
+  idx = [draws.integers(0, len(t), (300, len(t))) for t in a]
+  def pooled(row, k):
+    return np.concatenate([t[i[k]] for t, i in zip(row, idx, strict=True)])
+  boot = [stats.iqm(pooled(a, k)) - stats.iqm(pooled(b, k))
+          for k in range(300)]
+  assert diff == stats.iqm(np.concatenate(a)) - stats.iqm(np.concatenate(b))
+  assert (lo, hi) == pytest.approx(tuple(np.percentile(boot, [2.5, 97.5])),
+                                   rel=1e-12)
+
+
+def test_the_profile_band_resamples_as_brute_force():
+  # Its resample counts are drawn once per run counts and shared by rows.
+  rng = np.random.default_rng(2)
+  taus = np.linspace(0, 1, 5)
+  rows = [[rng.uniform(size=n) for n in (4, 7)] for _ in range(2)]
+  for row in rows:
+    lo, hi = improvement.performance_profile_band(row, taus, reps=400)
+    draws = np.random.default_rng(0)
+    idx = [draws.integers(0, len(t), (400, len(t))) for t in row]
+    boot = np.mean([(t[i][:, :, None] > taus).mean(1)
+                    for t, i in zip(row, idx, strict=True)], axis=0)
+    assert lo == pytest.approx(np.quantile(boot, 0.025, axis=0), rel=1e-12)
+    assert hi == pytest.approx(np.quantile(boot, 0.975, axis=0), rel=1e-12)

@@ -15,6 +15,11 @@ from launch.scoring.stats import percentile_interval
 from launch.scoring.stats import task_arrays
 
 
+# Resamples per block of the matrix's outer products at 20 runs a side
+# (fewer for more runs): about 16 MB of float32 at a time.
+_CHUNK = 10_000
+
+
 def _resample_counts(rng, n, reps):
   """[reps, n]: how often each of n runs is drawn in each resample of n."""
   idx = rng.integers(0, n, (reps, n)) + n * np.arange(reps)[:, None]
@@ -68,9 +73,10 @@ def improvement_matrix(by_method, order, reps=REPS, confidence=0.95, seed=0):
 
   The pairs that draw the same resample counts (the same run counts on
   every task, `_improvement_counts`) are computed together, task by task:
-  one matrix product per method against all the others, instead of one per
-  pair. The sums are exact in float32 (see `probability_of_improvement`),
-  so the grouping changes no bit.
+  one matrix product of the resamples' count outer products by all the
+  pairs' wins matrices, instead of one product per pair. The sums are
+  exact in float32 (see `probability_of_improvement`), so the grouping
+  changes no bit.
 
   Args:
     by_method: {method: one [runs] array per task}, the same tasks.
@@ -89,20 +95,27 @@ def improvement_matrix(by_method, order, reps=REPS, confidence=0.95, seed=0):
     counts = _improvement_counts(seed, reps, sizes)
     point = np.zeros(len(pairs))
     boot = np.zeros((len(pairs), reps))
-    by_x = collections.defaultdict(list)
-    for k, (x, y) in enumerate(pairs):
-      by_x[x].append((k, y))
     for t, (w, v) in enumerate(counts):
       n, m = sizes[t]
-      for x, items in by_x.items():
-        ks = [k for k, _ in items]
-        xt = arrays[x][t][:, None]
-        wins = np.stack([(xt > arrays[y][t][None]) + 0.5 * (
-            xt == arrays[y][t][None]) for _, y in items])  # [Y, n, m]
-        point[ks] += wins.mean(axis=(1, 2))
-        wk = w @ wins.astype(np.float32).transpose(1, 0, 2).reshape(n, -1)
-        per = (wk.reshape(reps, len(items), m) * v[:, None, :]).sum(-1)
-        boot[ks] += per.T.astype(np.float64) / (n * m)
+      # Every pair's wins matrix K [n, m], flattened: [pairs, n m].
+      wins_flat = np.empty((len(pairs), n * m), dtype=np.float32)
+      for k, (x, y) in enumerate(pairs):
+        xt, yt = arrays[x][t][:, None], arrays[y][t][None]
+        wins = (xt > yt) + 0.5 * (xt == yt)
+        point[k] += wins.mean()
+        wins_flat[k] = wins.ravel()
+      # w^T K v = <w v^T, K>: the outer products of the resample counts
+      # [reps, n m] are the same for every pair, so one matrix product
+      # gives all pairs. Each term and partial sum is a multiple of 0.5 of
+      # at most n m (400 for 20 runs), exact in float32 in any order: the
+      # numbers of `probability_of_improvement`, bit for bit.
+      step = max(1, _CHUNK * 400 // (n * m))
+      for start in range(0, reps, step):
+        stop = min(reps, start + step)
+        outer = (w[start:stop, :, None] * v[start:stop, None, :]).reshape(
+            stop - start, n * m)
+        boot[:, start:stop] += (outer @ wins_flat.T).T.astype(np.float64) / (
+            n * m)
     tasks = len(sizes)
     for k, (x, y) in enumerate(pairs):
       p = point[k] / tasks
@@ -164,14 +177,30 @@ def performance_profile_band(by_task, thresholds, reps=REPS,
     (lo [K], hi [K]).
   """
   taus = np.asarray(thresholds, dtype=np.float64)
-  rng = np.random.default_rng(seed)
   boot = np.zeros((reps, len(taus)))
   groups = task_arrays(by_task)
-  for g in groups:
+  counts = _profile_counts(seed, reps, tuple(len(g) for g in groups))
+  for g, c in zip(groups, counts, strict=True):
     # Above each tau, per run, then the resampled runs' mean: [reps, K].
     above = (g[:, None] > taus[None]).astype(np.float64)
-    boot += _resample_counts(rng, len(g), reps) @ above / len(g)
+    boot += c @ above / len(g)
   boot /= len(groups)
   alpha = (1 - confidence) / 2
   lo, hi = np.quantile(boot, [alpha, 1 - alpha], axis=0)
   return lo, hi
+
+
+@functools.lru_cache(maxsize=8)
+def _profile_counts(seed, reps, sizes):
+  """Per task of `sizes` (its run counts), the resample counts [reps, runs]
+  `performance_profile_band` draws from `seed`, task by task: the same for
+  every row with those run counts (as `_improvement_counts`), so drawn
+  once. Read-only."""
+  rng = np.random.default_rng(seed)
+  # As float64, so that the product with the runs' 0/1 above-tau matrix is
+  # BLAS's (integer sums of at most n ones: exact in any order).
+  out = tuple(_resample_counts(rng, n, reps).astype(np.float64)
+              for n in sizes)
+  for c in out:
+    c.flags.writeable = False
+  return out

@@ -5,18 +5,36 @@ Statistical Precipice", NeurIPS 2021): the IQM is the mean of the middle 50%
 of the runs' scores (`scipy.stats.trim_mean(x, 0.25)`), and its 95% interval
 is the percentile interval of the IQM over bootstrap resamples that draw
 runs with replacement within each task (stratified by task). Written here
-with numpy/scipy because rliable 1.2.0 fails to import against pandas 3.
+with numpy because rliable 1.2.0 fails to import against pandas 3; the
+trimmed mean is scipy's own steps in numpy (`trim_mean`, equal to
+scipy.stats.trim_mean bit for bit: tests/test_stats.py), so that the
+judging commands do not pay scipy.stats' import (about a second).
 """
 
+import functools
 
 import numpy as np
-from scipy import stats
+
+
+def trim_mean(a, proportion, axis=0):
+  """`scipy.stats.trim_mean(a, proportion, axis)` for a numpy array, by
+  scipy's steps: cut int(proportion n) from each end along `axis` with one
+  partition, then the mean of what is left."""
+  a = np.asarray(a)
+  n = a.shape[axis]
+  low = int(proportion * n)
+  high = n - low
+  if low > high:
+    raise ValueError(f'Proportion too big: {proportion!r}.')
+  kept = [slice(None)] * a.ndim
+  kept[axis] = slice(low, high)
+  return np.mean(np.partition(a, (low, high - 1), axis)[tuple(kept)],
+                 axis=axis)
 
 
 def iqm(scores) -> float:
   """Interquartile mean of all scores ([runs] or [runs, tasks])."""
-  return float(stats.trim_mean(np.asarray(scores, dtype=np.float64).ravel(),
-                               0.25))
+  return float(trim_mean(np.asarray(scores, dtype=np.float64).ravel(), 0.25))
 
 
 def stratified_bootstrap_ci(scores, statistic=iqm, reps=2000, confidence=0.95,
@@ -72,8 +90,7 @@ def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
   rng = np.random.default_rng(seed)
   ra = a[rng.integers(0, len(a), size=(reps, len(a)))]
   rb = b[rng.integers(0, len(b), size=(reps, len(b)))]
-  diffs = (stats.trim_mean(ra, 0.25, axis=1)
-           - stats.trim_mean(rb, 0.25, axis=1))
+  diffs = trim_mean(ra, 0.25, axis=1) - trim_mean(rb, 0.25, axis=1)
   alpha = (1 - confidence) / 2
   lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
   return iqm(a) - iqm(b), float(lo), float(hi)
@@ -205,6 +222,44 @@ def task_arrays(by_task):
   return groups
 
 
+@functools.lru_cache(maxsize=16)
+def _bootstrap_indices(seed, reps, sizes):
+  """Per task of `sizes` (its run counts), the [reps, runs] run indices a
+  stratified resample draws from `seed`, task by task. They depend on the
+  seed and the run counts alone, never on the scores, so every row of a
+  board with the same run counts draws the same ones: drawn once and
+  shared, they are the same numbers bit for bit. Read-only."""
+  rng = np.random.default_rng(seed)
+  out = tuple(rng.integers(0, n, (reps, n)) for n in sizes)
+  for idx in out:
+    idx.flags.writeable = False
+  return out
+
+
+def bootstrap_iqms(by_task, reps=REPS, seed=0):
+  """[reps] aggregate IQMs of the stratified resamples of `by_task` (one
+  [runs] array per task), as `aggregate_iqm` draws them.
+
+  A paired difference of two rows is the difference of their vectors (a
+  paired resample draws the same run indices for both, and these are the
+  indices `aggregate_iqm` draws), so a board that needs a row's interval
+  and its differences from several others sorts each row's resamples once.
+  Cached by the scores' bytes; read-only."""
+  groups = task_arrays(by_task)
+  return _bootstrap_iqms(tuple(g.tobytes() for g in groups), reps, seed)
+
+
+@functools.lru_cache(maxsize=1024)
+def _bootstrap_iqms(key, reps, seed):
+  groups = [np.frombuffer(b, dtype=np.float64) for b in key]
+  indices = _bootstrap_indices(seed, reps, tuple(len(g) for g in groups))
+  boot = np.concatenate([g[idx] for g, idx in zip(groups, indices,
+                                                   strict=True)], axis=1)
+  values = _iqm_rows(boot)
+  values.flags.writeable = False
+  return values
+
+
 def aggregate_iqm(by_task, reps=REPS, confidence=0.95, seed=0):
   """rliable's aggregate IQM, with its stratified-bootstrap interval.
 
@@ -222,10 +277,8 @@ def aggregate_iqm(by_task, reps=REPS, confidence=0.95, seed=0):
   """
   groups = task_arrays(by_task)
   point = iqm(np.concatenate(groups))
-  rng = np.random.default_rng(seed)
-  boot = np.concatenate([g[rng.integers(0, len(g), (reps, len(g)))]
-                         for g in groups], axis=1)
-  return (point,) + percentile_interval(_iqm_rows(boot), confidence)
+  return (point,) + percentile_interval(bootstrap_iqms(groups, reps, seed),
+                                        confidence)
 
 
 def aggregate_iqm_difference(a_by_task, b_by_task, paired=True, seeds=None,
@@ -261,14 +314,17 @@ def aggregate_iqm_difference(a_by_task, b_by_task, paired=True, seeds=None,
                        f'methods per task, got {counts[0]} and {counts[1]}.')
     if seeds is not None:
       check_paired_seeds(*seeds)
-  rng = np.random.default_rng(seed)
-  boot_a, boot_b = [], []
-  for a, b in zip(a_groups, b_groups, strict=True):
-    idx_a = rng.integers(0, len(a), (reps, len(a)))
-    idx_b = idx_a if paired else rng.integers(0, len(b), (reps, len(b)))
-    boot_a.append(a[idx_a])
-    boot_b.append(b[idx_b])
-  diffs = (_iqm_rows(np.concatenate(boot_a, 1))
-           - _iqm_rows(np.concatenate(boot_b, 1)))
+  if paired:
+    # The same run indices for both, those `aggregate_iqm` draws.
+    diffs = (bootstrap_iqms(a_groups, reps, seed)
+             - bootstrap_iqms(b_groups, reps, seed))
+  else:
+    rng = np.random.default_rng(seed)
+    boot_a, boot_b = [], []
+    for a, b in zip(a_groups, b_groups, strict=True):
+      boot_a.append(a[rng.integers(0, len(a), (reps, len(a)))])
+      boot_b.append(b[rng.integers(0, len(b), (reps, len(b)))])
+    diffs = (_iqm_rows(np.concatenate(boot_a, 1))
+             - _iqm_rows(np.concatenate(boot_b, 1)))
   point = iqm(np.concatenate(a_groups)) - iqm(np.concatenate(b_groups))
   return (point,) + percentile_interval(diffs, confidence)
