@@ -19,6 +19,7 @@ from agents.normalizer import RunningNormalizer
 from configs import tier as tier_config
 from launch.sweep import experiment as experiment_lib
 from launch.scoring import board as board_lib
+from launch.scoring import board_plots
 from launch.scoring import board_render
 from launch.sweep import methods
 from launch.scoring import names
@@ -314,3 +315,16 @@ def test_claims_judge_the_transfer_claim_on_smp_against_ppo_smp():
                               'ref:paper_protocol/reacher4'])
   assert 'is not judged: no apgt_a0.25@smp' not in text
   assert '| on smp: alpha 0.25 and 0.5 beat PPO on smp | III | 40% |' in text
+
+
+def test_the_cost_figure_names_close_front_rows_in_other_places():
+  # Two front rows 0.02 in success and 1.02x apart: both named, the second
+  # below its point; a third row off the front that close to a named one
+  # is left unnamed (leaderboard.md has it); a far one above right.
+  points = [(1.0, 0.30), (1.02, 0.32), (1.03, 0.31), (5.0, 0.9)]
+  front = board_lib.pareto_front(points)
+  assert front == [0, 1, 3]
+  named = board_plots._labelled(points, front)
+  assert set(named) == {0, 1, 3}
+  assert named[0] == named[3] == ((4, 3), 'left')
+  assert named[1] == ((4, -9), 'left')

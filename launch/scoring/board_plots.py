@@ -71,20 +71,30 @@ def plot(boards, path):
 
 
 def _labelled(points, front, dx=0.22, dy=0.03):
-  """The indices of (cost, success) `points` to name: the Pareto front's
-  first, then the others by success, each only where no named point lies
-  within `dx` (in log10 of the cost) and `dy` (in success) of it, so that
-  no two names overlap in the crowd near 1x."""
+  """{index: (offset in points, alignment)} of the (cost, success)
+  `points` to name: the Pareto front's first, then the others by
+  success, each of the others only where no named point lies within `dx`
+  (in log10 of the cost) and `dy` (in success) of it, so that no two names
+  overlap in the crowd near 1x. A front row is always named: beside a
+  named neighbour that close, its name goes below right, then above left,
+  then below left of its point, the first place no neighbour's took."""
+  places = (((4, 3), 'left'), ((4, -9), 'left'), ((-4, 3), 'right'),
+            ((-4, -9), 'right'))
   order = list(front) + sorted((k for k in range(len(points))
                                 if k not in front),
                                key=lambda k: -points[k][1])
-  named = []
+  named = {}  # index: place
   for k in order:
     x, y = np.log10(points[k][0]), points[k][1]
-    if k in front or all(abs(x - np.log10(points[j][0])) > dx
-                         or abs(y - points[j][1]) > dy for j in named):
-      named.append(k)
-  return set(named)
+    # A neighbour is near where its point or its name is (a name moved
+    # below sits about 0.03 lower: 9 points of the axes' ~300 for 0 to 1).
+    near = {c for j, c in named.items()
+            if abs(x - np.log10(points[j][0])) <= dx
+            and min(abs(y - points[j][1]),
+                    abs(y - points[j][1] - places[c][0][1] / 300)) <= dy}
+    if k in front or not near:
+      named[k] = next((c for c in range(len(places)) if c not in near), 0)
+  return {k: places[c] for k, c in named.items()}
 
 
 def plot_cost(boards, path):
@@ -112,7 +122,8 @@ def plot_cost(boards, path):
                   fmt='o', color=color, markersize=5, capsize=2,
                   linewidth=1)
       if k in named:
-        ax.annotate(r['method'], (x, y), xytext=(4, 3),
+        offset, align = named[k]
+        ax.annotate(r['method'], (x, y), xytext=offset, ha=align,
                     textcoords='offset points', fontsize=6.5,
                     fontweight='bold' if k in front else 'normal')
     if len(named) < len(rows):
