@@ -16,7 +16,6 @@ def plot(boards, path):
   height = max(3.2, 0.32 * max(len(b['rows']) for b in shown) + 1.2)
   fig, axes = plt.subplots(len(shown), 2, squeeze=False,
                            figsize=(11.5, height * len(shown)),
-                           layout='constrained',
                            gridspec_kw={'width_ratios': [1, 1.15]})
   for (ax, ax_p), b in zip(axes, shown, strict=True):
     rows = b['rows']
@@ -67,7 +66,8 @@ def plot(boards, path):
                    loc='left')
     ax_p.legend(fontsize=7, frameon=False, loc='center left',
                 bbox_to_anchor=(1.02, 0.5))
-  plots.save(fig, path, fit=False)  # Constrained: all inside.
+  fig.tight_layout()
+  plots.save(fig, path)
 
 
 def _labelled(points, front, dx=0.22, dy=0.03):
@@ -108,8 +108,7 @@ def plot_cost(boards, path):
     return False
   plt = plots.pyplot()
   fig, axes = plt.subplots(1, len(shown), squeeze=False,
-                           figsize=(6.6 * len(shown), 5.4),
-                           layout='constrained')
+                           figsize=(6.6 * len(shown), 5.4))
   for ax, b in zip(axes[0], shown, strict=True):
     rows = [r for r in b['rows'] if r.get('cost')]
     points = [(r['cost'], r['final'][0]) for r in rows]
@@ -151,5 +150,6 @@ def plot_cost(boards, path):
                  loc='left')
     ax.grid(alpha=0.3, which='both')
     ax.legend(fontsize=8, frameon=False, loc='lower right')
-  plots.save(fig, path, fit=False)  # Constrained: all inside.
+  fig.tight_layout()
+  plots.save(fig, path)
   return True

@@ -82,17 +82,10 @@ def method_color(method):
                                                 - len(_METHOD_ORDER))]
 
 
-def save(fig, path, fit=True):
-  """Writes `fig` as a PNG atomically and closes it.
-
-  `fit`: the canvas grows to hold what the layout put outside it (a small
-  multiples figure of one panel has a title and a legend wider than its
-  panels), at the cost of drawing the figure twice; a figure whose layout
-  keeps everything inside (the board's) passes False and is drawn once.
-  """
+def save(fig, path):
+  """Writes `fig` as a PNG atomically and closes it."""
   with atomic.atomic_open(path, 'wb') as f:
-    fig.savefig(f, format='png', dpi=_DPI,
-                bbox_inches='tight' if fit else None)
+    fig.savefig(f, format='png', dpi=_DPI, bbox_inches='tight')
   pyplot().close(fig)
 
 
