@@ -21,6 +21,9 @@ import mujoco
 import numpy as np
 
 import hetero_suite
+# dm_control before absl parses the flags, so that its import-time INFO
+# lines stay out of the output (the package loads it on first use).
+import hetero_suite.registry  # noqa: F401  pylint: disable=unused-import
 
 _TASK = flags.DEFINE_string('task', 'insert4/g', 'domain/task to step.')
 _NUM_ENVS = flags.DEFINE_list('num_envs', ['1', '16', '64', '256'],

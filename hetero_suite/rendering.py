@@ -272,6 +272,9 @@ def main(argv):
 
 if __name__ == '__main__':
   os.environ.setdefault('MUJOCO_GL', 'egl')
+  # dm_control before absl parses the flags, so that its import-time INFO
+  # lines stay out of the output (the package loads it on first use).
+  import hetero_suite.registry  # noqa: F401  pylint: disable=unused-import
   from absl import app
   from absl import flags
   FLAGS = flags.FLAGS
