@@ -60,7 +60,9 @@ setuptools.setup(
         'tqdm',
     ],
     extras_require={
-        'test': ['pytest==9.2.0', 'ruff==0.17.7', 'shimmy==2.0.1',
+        # pytest-xdist: the suite runs on every core (pytest.ini).
+        'test': ['pytest==9.2.0', 'pytest-xdist==3.9.0', 'ruff==0.17.7',
+                 'shimmy==2.0.1',
                  'gymnasium==1.4.0',
                  'imageio-ffmpeg==0.8.2', 'tensorboard==2.22.0'],
         'ray': ['ray==2.60.0'],

@@ -38,6 +38,11 @@ import sys
 
 import pytest
 
+# One worker under pytest-xdist (pytest.ini): the module's fixture runs every
+# docs command once, and the docs' `ray stop` would stop another test's Ray;
+# the other tests that start Ray share this group.
+pytestmark = pytest.mark.xdist_group('ray')
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FILES = [os.path.join(ROOT, 'README.md')] + sorted(
     glob.glob(os.path.join(ROOT, 'docs', '*.md')))

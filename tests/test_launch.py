@@ -207,6 +207,8 @@ def test_unwritable_workdir(tmp_path):
     sweep.run(_tiny(), str(blocker / 'wd'))
 
 
+# With the docs' commands, which stop every Ray on the machine (xdist).
+@pytest.mark.xdist_group('ray')
 def test_ray_launcher_matches_local(tmp_path):
   pytest.importorskip('ray')
   local = str(tmp_path / 'local')

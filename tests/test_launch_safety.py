@@ -201,6 +201,8 @@ def test_changed_sources_are_refused(tmp_path):
     assert len(json.load(f)['source_sha256']) == 4
 
 
+# With the docs' commands, which stop every Ray on the machine (xdist).
+@pytest.mark.xdist_group('ray')
 def test_ray_cluster_started_apart(tmp_path):
   pytest.importorskip('ray')
   port = 6391

@@ -25,6 +25,9 @@ from agents.sources import file_sha256
 from tests.test_modular_nets import reference
 from launch.scoring import shipped
 
+# One worker under pytest-xdist: the module's fixture is built once.
+pytestmark = pytest.mark.xdist_group('modular')
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMALL = {'num_envs': 2, 'rollout_length': 16, 'update_epochs': 2,
          'num_minibatches': 2}

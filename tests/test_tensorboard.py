@@ -24,6 +24,9 @@ from launch.sweep import experiment
 from launch.sweep import driver as sweep
 from launch.sweep import tensorboard_log
 
+# One worker under pytest-xdist: the module's fixture runs once.
+pytestmark = pytest.mark.xdist_group('tensorboard')
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # The budget of the sweep from the user's folder, and the same as overrides.
 TINY = {'num_seeds': 2, 'episodes': 6, 'ppo.rollout_length': 16,

@@ -14,6 +14,9 @@ import pytest
 
 from tests.test_launch import ROOT
 
+# One worker under pytest-xdist: the wheel is built and installed once.
+pytestmark = pytest.mark.xdist_group('wheel')
+
 # The top-level packages the wheel installs.
 PACKAGES = ('agents', 'baselines', 'configs', 'hetero_suite', 'launch')
 
