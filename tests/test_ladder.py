@@ -54,10 +54,13 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               # The control networks (PPO on the MLP with the
                               # modular nets' normaliser, their std, or both).
                               'ppo@mlp_featnorm', 'ppo@mlp_sharedstd',
-                              'ppo@mlp_featnorm_sharedstd')
-# Rows of the paper tier that the ladder does not have yet: the paper's
-# method on the SMP network (issue 34's rows, a tier at a time).
-PAPER_ONLY = ('apgt_a0.25@smp', 'apgt_a0.5@smp')
+                              'ppo@mlp_featnorm_sharedstd',
+                              # Transfer on the SMP network (issue 34).
+                              'apgt_a0.25@smp', 'apgt_a0.5@smp')
+# Rows of one tier that the other does not have yet (issue 34's rows, a
+# tier at a time).
+PAPER_ONLY = ()
+LADDER_ONLY = ('shaping@smp', 'kickstart@smp')
 
 
 def _default_set_sha256():
@@ -86,13 +89,13 @@ def test_ladder_reference_scores_hold_the_hard_property():
   rows = {(r['target'], r['method']): r for r in report['results']}
   targets = ladder.get_config().targets.split(',')
   for target in targets:
-    for method in TIER_METHODS:
+    for method in TIER_METHODS + LADDER_ONLY:
       row = rows[(target, method)]
       assert row['num_seeds'] == 20 and row['episodes'] == 600
       assert row['protocol'] == 'paper' and row['commits']
     # Hard: PPO alone ends at most half-way at the ladder's budget.
     assert rows[(target, 'ppo')]['final_success']['iqm'] <= 0.5
-  assert len(rows) == 4 * len(TIER_METHODS)
+  assert len(rows) == 4 * len(TIER_METHODS + LADDER_ONLY)
   _check_sources(report['results'])
 
 

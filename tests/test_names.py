@@ -319,12 +319,30 @@ def test_claims_judge_the_transfer_claim_on_smp_against_ppo_smp():
 
 def test_the_cost_figure_names_close_front_rows_in_other_places():
   # Two front rows 0.02 in success and 1.02x apart: both named, the second
-  # below its point; a third row off the front that close to a named one
-  # is left unnamed (leaderboard.md has it); a far one above right.
+  # where its name clears the first's (above right and below right would
+  # touch it: a line is 8 points, 0.027 in success); a third row off the
+  # front that close to a named one is left unnamed (leaderboard.md has
+  # it); a far one above right.
   points = [(1.0, 0.30), (1.02, 0.32), (1.03, 0.31), (5.0, 0.9)]
   front = board_lib.pareto_front(points)
   assert front == [0, 1, 3]
   named = board_plots._labelled(points, front)
   assert set(named) == {0, 1, 3}
   assert named[0] == named[3] == ((4, 3), 'left')
-  assert named[1] == ((4, -9), 'left')
+  assert named[1] == ((4, 13), 'left')
+
+
+def test_the_cost_figure_moves_no_name_onto_another():
+  # The ladder's floor: three front rows 0.04 apart in success, each named
+  # above right; the middle one's name, moved below right, would have
+  # printed over the first's (its bug: "somodular_zeroshot_smp").
+  points = [(0.66, 0.02), (0.71, 0.06), (0.80, 0.02)]
+  names = ['source_policy', 'modular_zeroshot_smp',
+           'modular_zeroshot_transformer']
+  front = board_lib.pareto_front(points)
+  named = board_plots._labelled(points, front, names)
+  assert set(front) <= set(named)
+  assert named[0] == named[1] == ((4, 3), 'left')
+  # And a name far off in cost does not block one at the same height.
+  named = board_plots._labelled([(1.0, 0.5), (8.0, 0.5)], [0], ['ppo', 'x'])
+  assert named == {0: ((4, 3), 'left'), 1: ((4, 3), 'left')}

@@ -70,31 +70,56 @@ def plot(boards, path):
   plots.save(fig, path)
 
 
-def _labelled(points, front, dx=0.22, dy=0.03):
+def _labelled(points, front, names=None, dx=0.22, dy=0.03):
   """{index: (offset in points, alignment)} of the (cost, success)
   `points` to name: the Pareto front's first, then the others by
-  success, each of the others only where no named point lies within `dx`
-  (in log10 of the cost) and `dy` (in success) of it, so that no two names
-  overlap in the crowd near 1x. A front row is always named: beside a
-  named neighbour that close, its name goes below right, then above left,
-  then below left of its point, the first place no neighbour's took."""
+  success. A name is a box one line high (`LINE`, in success) and
+  `names[k]`'s length wide (`CHAR` points a character, on an axes
+  `AXES_WIDE` points across the points' log10 span; `dx` without
+  `names`), beside its point at one of `places`. A front row is always
+  named, at the first place whose box meets no other name's (above
+  right, below right, above left, below left, then further above or
+  below); where none is free, above right. Any other row is named only
+  above right, where that box meets no name and no named point lies
+  within `dx` (log10 of the cost) and `dy` (success) of it, so that the
+  crowd near 1x is not overprinted."""
   places = (((4, 3), 'left'), ((4, -9), 'left'), ((-4, 3), 'right'),
-            ((-4, -9), 'right'))
+            ((-4, -9), 'right'), ((4, 13), 'left'), ((4, -19), 'left'))
+  logs = [float(np.log10(p[0])) for p in points]
+  span = max(logs) - min(logs) + 0.3  # The axes' margins, about.
+  def width(k):
+    return dx if names is None else len(names[k]) * CHAR * span / AXES_WIDE
+
+  def box(k, c):
+    (_, oy), align = places[c]
+    x0 = logs[k] if align == 'left' else logs[k] - width(k)
+    return x0, x0 + width(k), points[k][1] + oy / AXES_HIGH
+
+  def clash(k, c, j):
+    a0, a1, ay = box(k, c)
+    b0, b1, by = box(j, named[j])
+    return a0 < b1 and b0 < a1 and abs(ay - by) < LINE
+
   order = list(front) + sorted((k for k in range(len(points))
                                 if k not in front),
                                key=lambda k: -points[k][1])
   named = {}  # index: place
   for k in order:
-    x, y = np.log10(points[k][0]), points[k][1]
-    # A neighbour is near where its point or its name is (a name moved
-    # below sits about 0.03 lower: 9 points of the axes' ~300 for 0 to 1).
-    near = {c for j, c in named.items()
-            if abs(x - np.log10(points[j][0])) <= dx
-            and min(abs(y - points[j][1]),
-                    abs(y - points[j][1] - places[c][0][1] / 300)) <= dy}
-    if k in front or not near:
-      named[k] = next((c for c in range(len(places)) if c not in near), 0)
+    free = [c for c in range(len(places))
+            if not any(clash(k, c, j) for j in named)]
+    if k in front:
+      named[k] = free[0] if free else 0
+    elif 0 in free and not any(
+        abs(logs[k] - logs[j]) <= dx and abs(points[k][1] - points[j][1]) <= dy
+        for j in named):
+      named[k] = 0
   return {k: places[c] for k, c in named.items()}
+
+
+# The cost figure's name boxes: an axes about 300 points high for success 0
+# to 1 and 390 across, 6.5-point names about 4 points a character and 8 a
+# line.
+AXES_HIGH, AXES_WIDE, CHAR, LINE = 300, 390, 4.0, 8 / 300
 
 
 def plot_cost(boards, path):
@@ -113,7 +138,7 @@ def plot_cost(boards, path):
     rows = [r for r in b['rows'] if r.get('cost')]
     points = [(r['cost'], r['final'][0]) for r in rows]
     front = board.pareto_front(points)
-    named = _labelled(points, front)
+    named = _labelled(points, front, [r['method'] for r in rows])
     for k, r in enumerate(rows):
       color = plots.method_color(r['method'])
       x, y = points[k]
