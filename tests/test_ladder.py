@@ -56,11 +56,12 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               'ppo@mlp_featnorm', 'ppo@mlp_sharedstd',
                               'ppo@mlp_featnorm_sharedstd',
                               # Transfer on the SMP network (issue 34).
-                              'apgt_a0.25@smp', 'apgt_a0.5@smp')
+                              'apgt_a0.25@smp', 'apgt_a0.5@smp',
+                              'shaping@smp', 'kickstart@smp')
 # Rows of one tier that the other does not have yet (issue 34's rows, a
 # tier at a time).
 PAPER_ONLY = ()
-LADDER_ONLY = ('shaping@smp', 'kickstart@smp')
+LADDER_ONLY = ()
 
 
 def _default_set_sha256():
