@@ -61,7 +61,8 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
 # Rows of one tier that the other does not have yet (issue 34's rows, a
 # tier at a time).
 PAPER_ONLY = ()
-LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer')
+LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer',
+               'modular_critic_smp')
 
 
 def _default_set_sha256():

@@ -196,6 +196,20 @@ def test_the_board_says_why_weight_surgery_has_no_modular_row(tmp_path):
   assert 'No row of finetune' not in board_render.markdown([board])
 
 
+def test_the_board_says_which_target_a_row_was_chosen_on(tmp_path):
+  finals = {m: _twenty(0.5) for m in ('ppo', 'ppo_smp', 'modular_critic_smp')}
+  board = board_lib.build([_report(tmp_path / 'r.json', finals)],
+                            reference=[True])[0]
+  text = board_render.markdown([board])
+  line, = [x for x in text.splitlines() if x.startswith('modular_critic_smp ')]
+  assert line.startswith('modular_critic_smp was chosen on reacher4/g')
+  # Only a row on the board gets the line.
+  finals = {m: _twenty(0.5) for m in ('ppo', 'ppo_smp')}
+  board = board_lib.build([_report(tmp_path / 's.json', finals)],
+                            reference=[True])[0]
+  assert 'was chosen on' not in board_render.markdown([board])
+
+
 def test_cost_ratio_and_pareto_front(tmp_path):
   path = tmp_path / 'cost.json'
   path.write_text(json.dumps({'tiers': {'ladder': {

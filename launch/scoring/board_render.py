@@ -14,6 +14,18 @@ NOT_ON_MODULAR = {
                      'nothing, so it has no network of its own to change',
 }
 
+# Rows whose method was chosen on one of the board's targets, and where: a
+# score that includes the target a method was picked on is read with that in
+# mind, so the board says it under the table.
+CHOSEN_ON = {
+    'modular_critic_smp': (
+        'reacher4/g', 'the reacher4/g diagnostic '
+        '(baselines/diagnostics/paper/modular_finetune_parts/) found that '
+        'the distilled policy costs modular_finetune_smp its start and the '
+        'distilled critic costs nothing; the method was registered from '
+        'that one target before any measurement elsewhere'),
+}
+
 
 def _cell(v):
   return f'{v[0]:.2f} [{v[1]:.2f}, {v[2]:.2f}]'
@@ -90,6 +102,13 @@ def markdown(boards):
           f'No row of {method} on {" or ".join(networks)}: it {why}.'
           for method, why in NOT_ON_MODULAR.items()
           if any(r['base_method'] == method for r in b['rows'])]
+    chosen = [(r['method'], CHOSEN_ON[r['method']]) for r in b['rows']
+              if r['method'] in CHOSEN_ON]
+    if chosen:
+      lines += [''] + [
+          f'{method} was chosen on {target}'
+          + (', a target of this tier' if target in b['targets'] else '')
+          + f': {why}.' for method, (target, why) in chosen]
     order = [r['method'] for r in b['rows']]
     if len(order) > 1:
       lines += ['', 'Probability of improvement, P(row > column) of final '
