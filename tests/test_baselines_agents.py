@@ -745,7 +745,8 @@ def test_launcher_smoke_all_baselines(tmp_path):
       [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
        '--config.methods=ppo,' + ','.join(BASELINES),
        '--config.num_seeds=2', '--config.episodes=6',
-       '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
+       '--config.ppo.rollout_length=16',
+       '--config.ppo.update_epochs=1', '--config.ppo.num_envs=2',
        f'--workdir={workdir}'], capture_output=True, text=True, cwd=ROOT,
       check=False, env=dict(os.environ, MUJOCO_GL='egl'))
   assert proc.returncode == 0, proc.stderr[-3000:]

@@ -49,12 +49,14 @@ FILES = [os.path.join(ROOT, 'README.md')] + sorted(
 BIN = os.path.dirname(sys.executable)
 
 # The budget appended to each training command (the docs' own budgets are
-# for real use): one run of 5 episodes (one per phase), short rollouts, in
-# this process.
+# for real use): one run of 5 episodes (one per phase), short rollouts, one
+# pass over each rollout (still in its minibatches), in this process. The
+# one pass takes a tiny paper-tier sweep from 42 s to 16 s: ten passes of
+# Adam steps were most of the docs' commands' time.
 TINY = {
     'launch.run': ('--config.num_seeds=1 --config.episodes=5 '
                    '--config.ppo.rollout_length=16 --config.ppo.num_envs=2 '
-                   '--config.num_workers=1'),
+                   '--config.ppo.update_epochs=1 --config.num_workers=1'),
     'launch.pretrain': ('--rounds=1 --steps=2 --batch=16 --rollout_steps=20 '
                         '--envs=2 --eval_episodes=1'),
     'launch.sources_quality': ('--episodes=2 --envs=2 --target_episodes=2 '

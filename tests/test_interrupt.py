@@ -22,7 +22,7 @@ def _command(workdir):
           '--config.num_seeds=3', '--config.seeds_per_job=1',
           '--config.num_workers=2', '--config.episodes=80',
           '--config.ppo.rollout_length=32', '--config.ppo.num_envs=2',
-          f'--workdir={workdir}']
+          '--config.ppo.update_epochs=1', f'--workdir={workdir}']
 
 
 def _group_alive(pgid):

@@ -62,7 +62,7 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
 # tier at a time).
 PAPER_ONLY = ()
 LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer',
-               'modular_critic_smp')
+               'modular_critic_smp', 'ptf@smp')
 
 
 def _default_set_sha256():

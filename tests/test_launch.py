@@ -63,7 +63,8 @@ def test_cli_smoke_run_writes_the_report(tmp_path):
   proc = _cli('--config=configs/reacher3.py', '--config.num_seeds=2',
               '--config.episodes=5', '--config.targets=reacher3/g',
               '--config.methods=ppo,apgt_a0.5,ptf',
-              '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2',
+              '--config.ppo.rollout_length=16',
+              '--config.ppo.update_epochs=1', '--config.ppo.num_envs=2',
               f'--workdir={workdir}')
   assert proc.returncode == 0, proc.stderr[-2000:]
   report = _report(workdir)

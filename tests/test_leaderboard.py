@@ -368,6 +368,7 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
                '--config.methods=kickstart:Kickstart',
                '--workdir=workdir/kick_ladder', '--config.num_seeds=2',
                '--config.episodes=5', '--config.ppo.rollout_length=16',
+               '--config.ppo.update_epochs=1',
                '--config.ppo.num_envs=2'], tmp_path)
   assert proc.returncode == 0, proc.stderr[-3000:]
   proc = _run(['workdir/kick_ladder', '--references', '--out=board'],

@@ -419,6 +419,7 @@ def test_the_ladder_runs_the_new_families_from_the_shipped_model(
        f'--config.ppo.architecture={architecture}',
        '--config.targets=insert6/g', '--config.num_seeds=2',
        '--config.episodes=4', '--config.ppo.rollout_length=16',
+       '--config.ppo.update_epochs=1',
        '--config.ppo.num_envs=2', f'--workdir={workdir}'],
       capture_output=True, text=True, cwd=tmp_path, check=False,
       env=dict(os.environ, MUJOCO_GL='egl'))

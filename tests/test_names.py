@@ -234,7 +234,8 @@ def test_a_plugged_in_network_gets_its_own_row_and_command(tmp_path):
       'class DeepSets(MLP):\n  name = "deepsets"\n')
   env = dict(os.environ, MUJOCO_GL='egl', PYTHONPATH=str(tmp_path))
   small = ['--config.num_seeds=2', '--config.episodes=5',
-           '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2']
+           '--config.ppo.rollout_length=16',
+           '--config.ppo.update_epochs=1', '--config.ppo.num_envs=2']
   proc = subprocess.run(
       [sys.executable, '-m', 'launch.run', '--config=configs/tier.py:ladder',
        '--config.ppo.architecture=mynet:DeepSets', '--config.methods=ppo',

@@ -24,7 +24,8 @@ from tests.test_launch import ROOT, _report, _tiny
 from tests.test_readme import markdown_modules
 
 TINY = ['--config.num_seeds=2', '--config.episodes=6',
-        '--config.ppo.rollout_length=16', '--config.ppo.num_envs=2']
+        '--config.ppo.rollout_length=16',
+        '--config.ppo.update_epochs=1', '--config.ppo.num_envs=2']
 
 
 def readme_modules():

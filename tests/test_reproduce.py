@@ -17,6 +17,7 @@ from tests.test_launch import ROOT, _cli, _report
 
 TINY = ('--config=configs/reacher3.py', '--config.num_seeds=2',
         '--config.episodes=10', '--config.ppo.rollout_length=16',
+        '--config.ppo.update_epochs=1',
         '--config.ppo.num_envs=2', '--config.methods=ppo,apgt_a0.5')
 
 

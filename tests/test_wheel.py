@@ -102,6 +102,7 @@ def test_the_installed_wheel_runs_the_pretrained_smp_model(wheel, scratch):
        '--config.methods=modular_zeroshot_smp,ppo',
        '--config.targets=insert5/g', '--config.num_seeds=2',
        '--config.episodes=4', '--config.ppo.rollout_length=16',
+       '--config.ppo.update_epochs=1',
        '--config.ppo.num_envs=2', '--workdir=w'],
       capture_output=True, text=True, cwd=run, env=env, check=False)
   assert proc.returncode == 0, proc.stderr[-3000:]
