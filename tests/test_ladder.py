@@ -57,12 +57,13 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               'ppo@mlp_featnorm_sharedstd',
                               # Transfer on the SMP network (issue 34).
                               'apgt_a0.25@smp', 'apgt_a0.5@smp',
-                              'shaping@smp', 'kickstart@smp')
+                              'shaping@smp', 'kickstart@smp',
+                              # The distilled critic under a fresh actor.
+                              'modular_critic_smp')
 # Rows of one tier that the other does not have yet (issue 34's rows, a
 # tier at a time).
 PAPER_ONLY = ()
-LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer',
-               'modular_critic_smp', 'ptf@smp')
+LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer', 'ptf@smp')
 
 
 def _default_set_sha256():
