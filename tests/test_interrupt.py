@@ -20,7 +20,7 @@ def _command(workdir):
   return [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
           '--config.targets=reacher3/g', '--config.methods=ppo',
           '--config.num_seeds=3', '--config.seeds_per_job=1',
-          '--config.num_workers=2', '--config.episodes=80',
+          '--config.num_workers=2', '--config.episodes=40',
           '--config.ppo.rollout_length=32', '--config.ppo.num_envs=2',
           '--config.ppo.update_epochs=1', f'--workdir={workdir}']
 
