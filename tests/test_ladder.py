@@ -60,8 +60,8 @@ TIER_METHODS = ALL_METHODS + ('ppo_smp', 'ppo_transformer',
                               'shaping@smp', 'kickstart@smp',
                               # The distilled critic under a fresh actor.
                               'modular_critic_smp')
-# Rows of one tier that the other does not have yet (issue 34's rows, a
-# tier at a time).
+# Rows of one tier alone: issue 34 asked for PTF on SMP and the transfer
+# rows on the transformer on the ladder only.
 PAPER_ONLY = ()
 LADDER_ONLY = ('apgt_a0.25@transformer', 'shaping@transformer', 'ptf@smp')
 
