@@ -70,6 +70,12 @@ def plot(boards, path):
   plots.save(fig, path)
 
 
+# The cost figure's name boxes: an axes about 300 points high for success 0
+# to 1 and 390 across, 6.5-point names about 4 points a character and 8 a
+# line.
+AXES_HIGH, AXES_WIDE, CHAR, LINE = 300, 390, 4.0, 8 / 300
+
+
 def _labelled(points, front, names=None, dx=0.22, dy=0.03):
   """{index: (offset in points, alignment)} of the (cost, success)
   `points` to name: the Pareto front's first, then the others by
@@ -114,12 +120,6 @@ def _labelled(points, front, names=None, dx=0.22, dy=0.03):
         for j in named):
       named[k] = 0
   return {k: places[c] for k, c in named.items()}
-
-
-# The cost figure's name boxes: an axes about 300 points high for success 0
-# to 1 and 390 across, 6.5-point names about 4 points a character and 8 a
-# line.
-AXES_HIGH, AXES_WIDE, CHAR, LINE = 300, 390, 4.0, 8 / 300
 
 
 def plot_cost(boards, path):
