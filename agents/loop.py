@@ -37,12 +37,26 @@ class EpisodeLog:
     success: [R, E] bool, whether each episode reached the goal.
     lengths: [R, E] control steps.
     env_steps: [R] control steps each run took to finish its E episodes.
+    starts: [R, E] the loop step (0 for the first) at which each episode
+      began, and envs [R, E] the run's env (0..B-1) it ran in: episode k is
+      the k-th to *end*, so with B envs the first entries are the run's
+      quick episodes (its successes); ordered by (start, env) instead, a
+      learning curve does not depend on the order in which episodes end
+      (`launch.scoring.results.curve`). -1 for entries of a loop resumed
+      from a state saved before they were recorded.
   """
 
   returns: np.ndarray
   success: np.ndarray
   lengths: np.ndarray
   env_steps: np.ndarray
+  starts: Optional[np.ndarray] = None
+  envs: Optional[np.ndarray] = None
+
+  def __post_init__(self):
+    for name in ('starts', 'envs'):
+      if getattr(self, name) is None:
+        setattr(self, name, np.full(self.returns.shape, -1, dtype=np.int64))
 
 
 BUDGET_UNITS = ('episodes', 'updates')
@@ -162,6 +176,8 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           log.returns[r, k] = info['episode_return'][i]
           log.success[r, k] = info['success'][i]
           log.lengths[r, k] = info['episode_length'][i]
+          log.starts[r, k] = steps - info['episode_length'][i] + 1
+          log.envs[r, k] = i - r * num_envs
           rec_runs.append((r, k))
           done_count[r] += 1
       if on_episodes is not None and rec_runs:
@@ -264,6 +280,8 @@ def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
         log.returns[r, k] = info['episode_return'][r]
         log.success[r, k] = info['success'][r]
         log.lengths[r, k] = info['episode_length'][r]
+        log.starts[r, k] = steps - info['episode_length'][r] + 1
+        log.envs[r, k] = 0
         rec.append((r, k))
       filled[r] += len(pending[r])
       pending[r] = []

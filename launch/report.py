@@ -17,7 +17,9 @@ first workdir), as `report.*` for one input and `comparison.*` for several
   (averaged reward and success in five phases, 20/40/60/80/100% of
   training), the final-phase success as an interquartile mean with a 95%
   stratified bootstrap interval (`launch.scoring.stats`), and every other method's
-  difference from PPO in it;
+  difference from PPO in it; then each method's transfer metrics (area,
+  jumpstart, final success, time to threshold: `launch.scoring.metrics`)
+  and its verdict against PPO on its network on each of them;
 - `report.json`: the same, machine-readable (see `results.build_results`);
 - `curves.png`, `curves_reward.png` and `selection.png` (`launch.scoring.plots`).
 """
@@ -32,6 +34,7 @@ import baselines
 from hetero_suite import atomic
 from launch.scoring import compare
 from launch.scoring import inputs as inputs_lib
+from launch.scoring import metrics
 from launch.scoring import shipped
 from launch.scoring import report as report_lib
 
@@ -73,6 +76,11 @@ def main(argv):
     raise SystemExit(f'error: --phase must be 20, 40, 60, 80 or 100, got '
                      f'{flags.FLAGS.phase}.')
   try:
+    threshold = (None if flags.FLAGS.threshold is None
+                 else metrics.check_threshold(flags.FLAGS.threshold))
+  except ValueError as err:
+    raise SystemExit(f'error: {err}') from None
+  try:
     paths = inputs_lib.resolve_inputs(shipped.inputs(inputs))
     out = flags.FLAGS.out or next((p for p in paths if os.path.isdir(p)),
                                   None)
@@ -93,7 +101,7 @@ def main(argv):
       print(text + f'\n{path}')
       return
     print(report_lib.write_report(paths, out, flags.FLAGS.names,
-                       flags.FLAGS.phase // 20 - 1))
+                                  flags.FLAGS.phase // 20 - 1, threshold))
   except (ValueError, KeyError, OSError) as err:
     raise SystemExit(f'error: {err}') from None
 
@@ -111,4 +119,7 @@ if __name__ == '__main__':
                     "paper's values, into paper_table_<T>.md.")
   flags.DEFINE_bool('references', False, 'List the shipped reference reports '
                     '(ref:NAME) and exit.')
+  flags.DEFINE_string('threshold', None, 'The time-to-threshold success '
+                      'level, in (0, 1) (default: each target\'s tier\'s, '
+                      'configs/tiers.py).')
   app.run(main)

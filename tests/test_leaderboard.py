@@ -376,8 +376,8 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
   assert proc.returncode == 0, proc.stderr[-3000:]
   lines = proc.stdout.strip().splitlines()
   assert lines[-1] == ('wrote leaderboard.md, leaderboard.json, '
-                       'leaderboard.png and leaderboard_cost.png to '
-                       f'{tmp_path / "board"}')
+                       'leaderboard.png, leaderboard_curves.png and '
+                       f'leaderboard_cost.png to {tmp_path / "board"}')
   assert any(line.startswith('  kickstart:Kickstart: not ranked: not at the '
                              'reference budget') and 'configs/tier.py:ladder'
              in line for line in lines), lines
@@ -396,8 +396,26 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
   data = json.loads((tmp_path / 'board' / 'leaderboard.json').read_text())
   tiers = {b['tier']: b for b in data['boards']}
   assert list(tiers) == ['paper', 'ladder']
-  assert tiers['ladder']['rows'][-1]['yours']
-  assert (tmp_path / 'board' / 'leaderboard.png').exists()
+  ladder = tiers['ladder']
+  assert ladder['rank_by'] == 'area' and ladder['threshold'] == 0.3
+  mine = ladder['rows'][-1]
+  assert mine['yours']
+  # Every metric, from the plug-in's 2-run, 5-episode entries, as
+  # [point, low, high]; its ratios against MLP PPO (on the board).
+  for metric in ('area', 'jumpstart', 'final', 'time_to_threshold'):
+    point, lo, hi = mine[metric]
+    assert lo <= point <= hi, (metric, mine[metric])
+  assert mine['time_to_threshold'][0] <= 1.0 and 0 <= mine['reached'] <= 1
+  assert mine['vs_same_network']['reference'] == 'ppo'
+  assert set(mine['vs_same_network']['metrics']) == {
+      'area', 'jumpstart', 'final', 'time_to_threshold'}
+  assert len(mine['transfer_ratio']) == len(mine['forward_transfer']) == 3
+  # Its curve is drawn (a row of yours always is), with intervals.
+  assert len(mine['curve']) == 5 and all(len(c) == 3 for c in mine['curve'])
+  for name in ('leaderboard.png', 'leaderboard_curves.png'):
+    assert (tmp_path / 'board' / name).exists()
+  text = (tmp_path / 'board' / 'leaderboard.md').read_text()
+  assert '**kickstart:Kickstart**' in text and 'time to threshold' in text
 
 
 def test_cli_refuses_nothing_to_rank_in_one_line(tmp_path):

@@ -210,3 +210,19 @@ def test_the_profile_band_resamples_as_brute_force():
                     for t, i in zip(row, idx, strict=True)], axis=0)
     assert lo == pytest.approx(np.quantile(boot, 0.025, axis=0), rel=1e-12)
     assert hi == pytest.approx(np.quantile(boot, 0.975, axis=0), rel=1e-12)
+
+
+def test_the_rank_sort_of_the_resamples_is_the_score_sort_bit_for_bit():
+  """`bootstrap_iqms` sorts int16 ranks of the pooled scores instead of
+  the scores: the same IQMs, bit for bit, as gathering the scores and
+  sorting them (`_iqm_rows`), ties and other run counts included."""
+  rng = np.random.default_rng(3)
+  for trial in range(40):
+    sizes = tuple(int(n) for n in rng.integers(1, 25, rng.integers(1, 9)))
+    # Rounded scores: many ties, within and across tasks.
+    groups = [np.round(rng.random(n), int(rng.integers(1, 4))) for n in sizes]
+    got = stats.bootstrap_iqms(groups, reps=300, seed=trial)
+    indices = stats._bootstrap_indices(trial, 300, sizes)  # pylint: disable=protected-access
+    expected = stats._iqm_rows(np.concatenate(  # pylint: disable=protected-access
+        [g[i] for g, i in zip(groups, indices, strict=True)], axis=1))
+    assert np.array_equal(got, expected), trial

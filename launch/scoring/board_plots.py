@@ -1,10 +1,23 @@
-"""The board's figures: leaderboard.png (rankings and performance profiles)
-and leaderboard_cost.png (success against cost, with the Pareto front)."""
+"""The board's figures: leaderboard.png (rankings and performance profiles,
+by the board's `rank_by`), leaderboard_curves.png (the top rows' learning
+curves beside PPO's) and leaderboard_cost.png (area and final success
+against cost, with the Pareto fronts)."""
+
+import os
 
 import numpy as np
 
 from launch.scoring import board
+from launch.scoring import board_render
+from launch.scoring import metrics as metrics_lib
+from launch.scoring import names as names_lib
 from launch.scoring import plots
+
+
+def _axis_label(b):
+  return f'{board_render.LABELS[b["rank_by"]]}, aggregate IQM (95% CI)' + (
+      f' at success {b["threshold"]:g}; lower is better'
+      if b['rank_by'] in metrics_lib.LOWER_IS_BETTER else '')
 
 
 def plot(boards, path):
@@ -22,11 +35,10 @@ def plot(boards, path):
     y = np.arange(len(rows))[::-1]
     for yk, r in zip(y, rows, strict=True):
       color = plots.method_color(r['method'])
-      lo, hi = r['final'][1], r['final'][2]
+      point, lo, hi = r[b['rank_by']]
       ax.plot([lo, hi], [yk, yk], color=color, linewidth=6, alpha=0.55,
               solid_capstyle='butt')
-      ax.plot([r['final'][0]], [yk], marker='|', markersize=14,
-              color='black')
+      ax.plot([point], [yk], marker='|', markersize=14, color='black')
     ax.set_yticks(y)
     ax.set_yticklabels([f'{r["method"]}  (group {r["group"]})'
                         if r['group'] is not None else
@@ -43,7 +55,7 @@ def plot(boards, path):
       ax.text(0, -0.16, 'not ranked (see leaderboard.md): ' + ', '.join(yours),
               transform=ax.transAxes, fontsize=8, fontweight='bold',
               va='top')
-    ax.set_xlabel('final success, aggregate IQM (95% CI)', fontsize=9)
+    ax.set_xlabel(_axis_label(b), fontsize=9)
     ax.set_title(f'{b["tier"]} tier ({b["protocol"]} protocol)', fontsize=10,
                  loc='left')
     ax.grid(axis='x', alpha=0.3)
@@ -60,8 +72,14 @@ def plot(boards, path):
       ax_p.fill_between(taus, lo, hi, color=color, alpha=0.10, linewidth=0)
     ax_p.set_xlim(0, 1)
     ax_p.set_ylim(0, 1)
-    ax_p.set_xlabel('final success level tau', fontsize=9)
-    ax_p.set_ylabel('fraction of runs above tau', fontsize=9)
+    if b['rank_by'] in metrics_lib.LOWER_IS_BETTER:
+      ax_p.set_xlabel('fraction of the budget tau', fontsize=9)
+      ax_p.set_ylabel(f'fraction of runs at {b["threshold"]:g} before tau',
+                      fontsize=9)
+    else:
+      ax_p.set_xlabel(f'{board_render.LABELS[b["rank_by"]]} level tau',
+                      fontsize=9)
+      ax_p.set_ylabel('fraction of runs above tau', fontsize=9)
     ax_p.set_title('performance profiles (95% bands)', fontsize=10,
                    loc='left')
     ax_p.legend(fontsize=7, frameon=False, loc='center left',
@@ -76,7 +94,7 @@ def plot(boards, path):
 AXES_HIGH, AXES_WIDE, CHAR, LINE = 300, 390, 4.0, 8 / 300
 
 
-def _labelled(points, front, names=None, dx=0.22, dy=0.03):
+def _labelled(points, front, names=None, dx=0.22, dy=0.03, span_y=1.0):
   """{index: (offset in points, alignment)} of the (cost, success)
   `points` to name: the Pareto front's first, then the others by
   success. A name is a box one line high (`LINE`, in success) and
@@ -88,7 +106,8 @@ def _labelled(points, front, names=None, dx=0.22, dy=0.03):
   below); where none is free, above right. Any other row is named only
   above right, where that box meets no name and no named point lies
   within `dx` (log10 of the cost) and `dy` (success) of it, so that the
-  crowd near 1x is not overprinted."""
+  crowd near 1x is not overprinted. `span_y` is the success axis's span
+  (its top, from 0): the boxes and `dy` scale with it."""
   places = (((4, 3), 'left'), ((4, -9), 'left'), ((-4, 3), 'right'),
             ((-4, -9), 'right'), ((4, 13), 'left'), ((4, -19), 'left'))
   logs = [float(np.log10(p[0])) for p in points]
@@ -99,12 +118,12 @@ def _labelled(points, front, names=None, dx=0.22, dy=0.03):
   def box(k, c):
     (_, oy), align = places[c]
     x0 = logs[k] if align == 'left' else logs[k] - width(k)
-    return x0, x0 + width(k), points[k][1] + oy / AXES_HIGH
+    return x0, x0 + width(k), points[k][1] + oy / AXES_HIGH * span_y
 
   def clash(k, c, j):
     a0, a1, ay = box(k, c)
     b0, b1, by = box(j, named[j])
-    return a0 < b1 and b0 < a1 and abs(ay - by) < LINE
+    return a0 < b1 and b0 < a1 and abs(ay - by) < LINE * span_y
 
   order = list(front) + sorted((k for k in range(len(points))
                                 if k not in front),
@@ -116,33 +135,43 @@ def _labelled(points, front, names=None, dx=0.22, dy=0.03):
     if k in front:
       named[k] = free[0] if free else 0
     elif 0 in free and not any(
-        abs(logs[k] - logs[j]) <= dx and abs(points[k][1] - points[j][1]) <= dy
+        abs(logs[k] - logs[j]) <= dx
+        and abs(points[k][1] - points[j][1]) <= dy * span_y
         for j in named):
       named[k] = 0
   return {k: places[c] for k, c in named.items()}
 
 
+COST_METRICS = ('area', 'final')  # The cost figure's panels, per tier.
+
+
 def plot_cost(boards, path):
-  """Per tier with measured costs: each ranked row's final success (IQM
-  and interval) against its cost ratio to MLP PPO, on a log scale, with
-  the Pareto front (no row cheaper and at least as good) drawn and its
-  rows named in bold. Returns False, writing nothing, where no row has a
-  cost."""
+  """Per tier with measured costs, a row of panels: each ranked row's area
+  and final success (IQM and interval) against its cost ratio to MLP PPO,
+  on a log scale, with the Pareto front (no row cheaper and at least as
+  good) drawn and its rows named in bold. Returns False, writing nothing,
+  where no row has a cost."""
   shown = [b for b in boards if any(r.get('cost') for r in b['rows'])]
   if not shown:
     return False
   plt = plots.pyplot()
-  fig, axes = plt.subplots(1, len(shown), squeeze=False,
-                           figsize=(6.6 * len(shown), 5.4))
-  for ax, b in zip(axes[0], shown, strict=True):
+  fig, axes = plt.subplots(len(shown), len(COST_METRICS), squeeze=False,
+                           figsize=(6.6 * len(COST_METRICS), 5.4 * len(shown)))
+  for ax, (b, metric) in zip(axes.ravel(), [(b, m) for b in shown
+                                            for m in COST_METRICS],
+                             strict=True):
     rows = [r for r in b['rows'] if r.get('cost')]
-    points = [(r['cost'], r['final'][0]) for r in rows]
+    points = [(r['cost'], r[metric][0]) for r in rows]
     front = board.pareto_front(points)
-    named = _labelled(points, front, [r['method'] for r in rows])
+    # The success axis up to a little above the best interval (a tier whose
+    # rows stay under 0.4 is not squeezed into the bottom of 0 to 1).
+    top = min(1.0, np.ceil(max(r[metric][2] for r in rows) * 11) / 10)
+    named = _labelled(points, front, [r['method'] for r in rows],
+                      span_y=top)
     for k, r in enumerate(rows):
       color = plots.method_color(r['method'])
       x, y = points[k]
-      ax.errorbar([x], [y], yerr=[[y - r['final'][1]], [r['final'][2] - y]],
+      ax.errorbar([x], [y], yerr=[[y - r[metric][1]], [r[metric][2] - y]],
                   fmt='o', color=color, markersize=5, capsize=2,
                   linewidth=1)
       if k in named:
@@ -151,9 +180,9 @@ def plot_cost(boards, path):
                     textcoords='offset points', fontsize=6.5,
                     fontweight='bold' if k in front else 'normal')
     if len(named) < len(rows):
-      ax.text(0.99, 0.08, f'{len(rows) - len(named)} rows unnamed where '
+      ax.text(0.01, 0.98, f'{len(rows) - len(named)} rows unnamed where '
               'their names would overlap (leaderboard.md has each)',
-              transform=ax.transAxes, fontsize=6.5, ha='right',
+              transform=ax.transAxes, fontsize=6.5, ha='left', va='top',
               color='#555555')
     fx = [points[k][0] for k in front]
     fy = [points[k][1] for k in front]
@@ -167,14 +196,74 @@ def plot_cost(boards, path):
              <= max(p[0] for p in points) * 1.3]
     ax.set_xticks(ticks, [f'{t:g}x' for t in ticks])
     ax.xaxis.set_minor_formatter(plt.NullFormatter())
-    ax.set_ylim(0, 1)
+    ax.set_ylim(0, top)
     ax.set_xlabel('cost per env step, x MLP PPO (log; python -m '
                   'benchmarks.cost)', fontsize=9)
-    ax.set_ylabel('final success, aggregate IQM (95% CI)', fontsize=9)
-    ax.set_title(f'{b["tier"]} tier: success against cost', fontsize=10,
-                 loc='left')
+    ax.set_ylabel(f'{board_render.LABELS[metric]}, aggregate IQM (95% CI)',
+                  fontsize=9)
+    ax.set_title(f'{b["tier"]} tier: {board_render.LABELS[metric]} against '
+                 'cost', fontsize=10, loc='left')
     ax.grid(alpha=0.3, which='both')
     ax.legend(fontsize=8, frameon=False, loc='lower right')
   fig.tight_layout()
   plots.save(fig, path)
   return True
+
+
+_CURVE_COLORS = ('#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd',
+                 '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f')
+
+
+def plot_curves(boards, path):
+  """Per ranked tier, a panel of learning curves: the aggregate IQM of
+  success in each phase (at its midpoint, in % of the budget) with its
+  95% band, for `board.curve_rows`; PPO dashed, your rows bold."""
+  plt = plots.pyplot()
+  shown = [b for b in boards if b['rows']]
+  fig, axes = plt.subplots(1, len(shown), squeeze=False,
+                           figsize=(6.2 * len(shown), 5.6))
+  x = metrics_lib.MIDPOINTS * 100
+  for ax, b in zip(axes[0], shown, strict=True):
+    for k, r in enumerate(board.curve_rows(b['rows'])):
+      curve = np.asarray(r['curve'])
+      ppo = names_lib.same_network_ppo(r['base_method']) == r['method']
+      color = 'black' if r['method'] == 'ppo' else _CURVE_COLORS[
+          k % len(_CURVE_COLORS)]
+      ax.fill_between(x, curve[:, 1], curve[:, 2], color=color, alpha=0.12,
+                      linewidth=0)
+      ax.plot(x, curve[:, 0], color=color, marker='o', markersize=3,
+              linestyle='--' if ppo else '-',
+              linewidth=2.4 if r['yours'] else 1.5,
+              label=f'{r["method"]}'
+                    + (' (yours)' if r['yours'] and not r['method'].endswith(
+                        ')') else '')
+                    + f' ({board_render.LABELS[b["rank_by"]]} '
+                    f'{r[b["rank_by"]][0]:.2f})')
+    ax.axhline(b['threshold'], color='#888888', linewidth=0.8, linestyle=':')
+    ax.text(1, b['threshold'], f' threshold {b["threshold"]:g}',
+            fontsize=7, color='#555555', va='bottom')
+    ax.set_xlim(0, 100)
+    ax.set_ylim(0, 1)
+    ax.set_xlabel('% of the budget (each phase at its middle)', fontsize=9)
+    ax.set_ylabel('success, aggregate IQM per phase (95% CI)', fontsize=9)
+    ax.set_title(f'{b["tier"]} tier: the first {board.TOP_CURVES} by '
+                 f'{board_render.LABELS[b["rank_by"]]}, PPO per network '
+                 'dashed', fontsize=10, loc='left')
+    ax.grid(alpha=0.3)
+    # Under the panel, where it hides no curve.
+    ax.legend(fontsize=7, frameon=False, loc='upper left',
+              bbox_to_anchor=(0, -0.13), ncol=2)
+  fig.tight_layout()
+  plots.save(fig, path)
+
+
+def write_figures(boards, out):
+  """Writes leaderboard.png, leaderboard_curves.png and (where rows have a
+  cost) leaderboard_cost.png into `out`, each atomically (`plots.save`);
+  returns the names written."""
+  names = ['leaderboard.png', 'leaderboard_curves.png']
+  plot(boards, os.path.join(out, names[0]))
+  plot_curves(boards, os.path.join(out, names[1]))
+  if plot_cost(boards, os.path.join(out, 'leaderboard_cost.png')):
+    names.append('leaderboard_cost.png')
+  return names

@@ -32,9 +32,6 @@ PAPER_TIER = 'paper'
 LADDER_TIER = 'ladder'
 
 
-PHASES = {'final': 4, '40%': 1}
-
-
 # What a reference budget is (the protocol is the board's own key).
 BUDGET_KEYS = ('episodes', 'time_limit', 'budget_unit', 'num_seeds')
 
@@ -203,10 +200,6 @@ def gather(inputs, names=None, reference=None):
   return out
 
 
-def scores_of(row, targets, phase):
-  return [results_lib.phase_scores(row.entries[t], phase) for t in targets]
-
-
 def seeds_of(row, targets):
   return [results_lib.entry_seeds(row.entries[t]) for t in targets]
 
@@ -218,12 +211,20 @@ def refusal(row, targets, budget, budget_check):
     return (f'on {len(targets) - len(missing)} of {len(targets)} targets '
             f'(missing {", ".join(missing)})')
   entries = [row.entries[t] for t in targets]
-  for phase in PHASES.values():
-    scores = scores_of(row, targets, phase)
-    if any(s is None or not np.isfinite(s).all() for s in scores):
-      return ('has no score in some phase (fewer episodes than the '
-              f'{results_lib.NUM_PHASES} phases, or a report without '
-              'per-run phases)')
+  # Every metric (`launch.scoring.metrics`) reads all five phases of every
+  # run: an entry without them is refused, naming the file it came from.
+  for t in targets:
+    per_run = row.entries[t].get('phases', {}).get('success_per_run')
+    if per_run is None:
+      return (f'{row.inputs[t]} has no per-run phases for {t} (a report '
+              'made before they were kept): rerun launch.report on its '
+              'workdir, or enter the workdir itself')
+    phases = np.asarray(per_run, dtype=np.float64)
+    if (phases.ndim != 2 or phases.shape[1] != results_lib.NUM_PHASES
+        or not np.isfinite(phases).all()):
+      return (f'{row.inputs[t]} has no score in some of the '
+              f'{results_lib.NUM_PHASES} phases for {t} (fewer episodes '
+              'than phases)')
   protocols_seen = sorted({str(e.get('protocol')) for e in entries})
   if len(protocols_seen) > 1:
     return f'mixes protocols ({", ".join(protocols_seen)}) across targets'

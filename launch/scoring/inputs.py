@@ -84,10 +84,12 @@ def resolve_inputs(inputs):
 def load_input(path):
   """(experiment name, results, curves, selection) of one input.
 
-  `curves` is {target: {method: (returns [R, E], success [R, E])}} and
-  `selection` {(target, method): (sources, shares [E, S])}: per learning
-  episode from a workdir's records; from a report.json, no curves and the
-  shares per phase, each held over its fifth of the episodes.
+  `curves` is {target: {method: (reward [R, 20], success [R, 20])}}, each
+  run's mean in every 5% of its budget (`entry_curves`; none for an entry
+  made before curves were kept), and `selection` {(target, method):
+  (sources, shares [E, S])}: per learning episode from a workdir's
+  records; from a report.json the shares per phase, each held over its
+  fifth of the episodes.
 
   Raises:
     ValueError: one line, for a path that is neither a workdir with
@@ -104,15 +106,14 @@ def load_input(path):
     if not groups:
       raise ValueError(f'workdir {path} holds no finished runs yet (no '
                        'runs/*.json); run or resume its sweep first.')
-    curves, selection = {}, {}
+    selection = {}
     for (target, method), g in groups.items():
-      curves.setdefault(target, {})[method] = (g['returns'], g['success'])
       if results_lib.selection_shares(g['records'], g['sources'], g['episodes']):
         selection[(target, method)] = (g['sources'], results_lib.per_episode_selection(g))
     results = results_lib.build_results(groups, time_limit=config.get('time_limit'),
                             protocol=config.get('protocol', 'gae'),
                             budget_unit=config.get('budget_unit', 'episodes'))
-    return config.get('name', path), results, curves, selection
+    return config.get('name', path), results, entry_curves(results), selection
   try:
     with open(path) as f:
       data = json.load(f)
@@ -129,7 +130,19 @@ def load_input(path):
       selection[(r['target'], r['method'])] = (
           list(r['selection']), np.repeat(shares, max(1, r['episodes'])
                                           // results_lib.NUM_PHASES, axis=0))
-  return name, results, {}, selection
+  return name, results, entry_curves(results), selection
+
+
+def entry_curves(results):
+  """{target: {method: (reward [R, 20], success [R, 20])}}: the entries'
+  20-point curves (`results.curve`), for those that hold one."""
+  curves = {}
+  for r in results:
+    if r.get('curve'):
+      curves.setdefault(r['target'], {})[r['method']] = (
+          np.asarray(r['curve']['reward'], dtype=np.float64),
+          np.asarray(r['curve']['success'], dtype=np.float64))
+  return curves
 
 
 def labels(inputs, names=None):

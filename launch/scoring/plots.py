@@ -1,8 +1,8 @@
 """The report's figures: learning curves and source selection.
 
-- `curves.png`: averaged reward and success against learning episode, one
-  line per method, PPO drawn as the black reference line, and a band of the
-  95% interval of the mean over runs (the paper's Figs. 8-22).
+- `curves.png`: averaged reward and success over the budget (each run's
+  20-point curve, episodes binned by their start), PPO the black reference
+  line, a band of the 95% interval of the mean (the paper's Figs. 8-22).
 - `selection.png`: one small panel per (target, method) of a transfer
   method, a row per target: each source's share of the selections (APGT's
   updates, PTF's option choices), smoothed, with the target's right sources
@@ -23,7 +23,8 @@ _GREY = '#cccccc'
 PANEL = (1.3, 1.05)
 _MAX_COLS = 9
 _BAND = ('shaded: 95% interval of the mean over runs (mean ± 1.96 standard '
-         'errors);\ncurves: moving averages over 2% of the episodes')
+         'errors);\neach point: a run\'s mean over 5% of its episodes, '
+         'ordered by when they began')
 
 
 def pyplot():
@@ -36,17 +37,6 @@ def pyplot():
   matplotlib.use('Agg')
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
   return plt
-
-
-def smooth(x, window):
-  """Trailing moving average over `window` along the last axis of [R, E]
-  (the first values average what there is, the edge repeated)."""
-  if window <= 1:
-    return x
-  kernel = np.ones(window) / window
-  padded = np.pad(x, ((0, 0), (window - 1, 0)), mode='edge')
-  return np.apply_along_axis(lambda r: np.convolve(r, kernel, 'valid'), 1,
-                             padded)
 
 
 def is_ppo(method):
@@ -116,11 +106,11 @@ def _suffix(label):
 
 
 def band(data, clip=None):
-  """(mean, low, high) over the runs of [R, E], each run first smoothed
-  over 2% of its episodes; low and high the 95% interval of the mean, held
-  to `clip` (success is a rate: a band past 0 or 1 only misleads)."""
+  """(mean, low, high) over the runs of [R, points] (their curves, each
+  point already a mean over 5% of the budget); low and high the 95%
+  interval of the mean, held to `clip` (success is a rate: a band past 0
+  or 1 only misleads)."""
   data = np.asarray(data, dtype=float)
-  data = smooth(data, max(1, data.shape[1] // 50))
   mean = data.mean(0)
   half = 1.96 * data.std(0) / np.sqrt(max(1, data.shape[0]))
   low, high = mean - half, mean + half
@@ -149,8 +139,10 @@ class Grid:
   figure stays low; wrapped after `_MAX_COLS` columns (chunk after chunk of
   columns, each with all the rows) so that it stays ~1,200 px wide."""
 
-  def __init__(self, targets, panels, width, height):
+  def __init__(self, targets, panels, width, height,
+               xlabel='learning episode'):
     plt = pyplot()
+    self.xlabel = xlabel
     self.flip = len(targets) > len(panels)
     rows, cols = (panels, targets) if self.flip else (targets, panels)
     ncols = min(len(cols), _MAX_COLS)
@@ -214,7 +206,12 @@ class Grid:
     # The x label once, on the bottom-left panel: a figure-wide one
     # collides with the legend below the grid.
     ax = max(bottom.values(), key=lambda b: (b[1], -b[2]))[0]
-    ax.set_xlabel('learning episode', fontsize=7, loc='left')
+    ax.set_xlabel(self.xlabel, fontsize=7, loc='left')
+
+
+def budget_percent(points):
+  """Each part's middle, in % of the budget (2.5, ..., 97.5 for 20)."""
+  return (np.arange(points) + 0.5) * 100 / points
 
 
 def reward_path(path):
@@ -233,11 +230,11 @@ def curves_figure(curves, kind='success'):
   ppos = [m for m in labels if is_ppo(m)]
   # A panel per method read against PPO; PPO alone where it is all there is.
   panels = [m for m in labels if not is_ppo(m)] or ppos
-  grid = Grid(targets, panels, PANEL[0], PANEL[1])
-  lengths, greyed = set(), False
+  grid = Grid(targets, panels, PANEL[0], PANEL[1],
+              xlabel='% of the budget (episodes by their start)')
+  greyed = False
   for target in targets:
     bands = {m: band(curves[target][m][column], clip) for m in curves[target]}
-    lengths.update(len(b[0]) for b in bands.values())
     limits = curve_limits(kind, list(bands.values()))
     own_ppos = [m for m in ppos if m in bands]
     for panel in panels:
@@ -250,13 +247,13 @@ def curves_figure(curves, kind='success'):
       for method, (mean, _, _) in bands.items():
         if method not in (panel, reference):
           greyed = True
-          ax.plot(np.arange(1, len(mean) + 1), mean, color=_GREY,
+          ax.plot(budget_percent(len(mean)), mean, color=_GREY,
                   linewidth=0.8, zorder=1)
       for method in dict.fromkeys([reference, panel]):
         if method is None:
           continue
         mean, low, high = bands[method]
-        x = np.arange(1, len(mean) + 1)
+        x = budget_percent(len(mean))
         ppo = is_ppo(method)
         color = method_color(method)
         ax.fill_between(x, low, high, color=color, linewidth=0,
@@ -266,15 +263,15 @@ def curves_figure(curves, kind='success'):
                 linewidth=1.3 if ppo else 1.5, zorder=4 if ppo else 3,
                 clip_on=False)
       ax.set_ylim(*limits)
-      ax.set_xlim(1, max(2, len(bands[panel][0])))
+      ax.set_xlim(0, 100)
       if kind == 'success':
         ax.set_yticks([0, 0.5, 1])
       ax.grid(alpha=0.25, linewidth=0.5)
-  grid.finish(lambda m: (m, method_color(m)), all_x=len(lengths) > 1,
+  grid.finish(lambda m: (m, method_color(m)), all_x=False,
               y_per_target=kind == 'reward')
   fig = grid.fig
   what = 'success rate' if kind == 'success' else 'reward'
-  fig.suptitle(f'Averaged {what} per learning episode: each panel one method'
+  fig.suptitle(f'Averaged {what} over training: each panel one method'
                + (' against PPO (black dashed)' if ppos else '')
                + (', the other methods in grey' if greyed else ''),
                fontsize=9, x=0.01, ha='left')

@@ -10,6 +10,7 @@ from hetero_suite import atomic
 from launch.scoring import compare
 from launch.scoring import inputs as inputs_lib
 from launch.scoring import plots
+from launch.scoring import report_metrics
 from launch.scoring import results as results_lib
 from launch.scoring import selection_plot
 from launch.scoring import stats
@@ -127,8 +128,13 @@ def _verdicts(results, labels, phase, own_input):
     ) from None
 
 
-def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1):
+def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
+                 threshold=None):
   """Writes the report of one input, or the comparison of several.
+
+  Beside the phases, each method's transfer metrics per target and its
+  verdict against PPO on its network on each (`report_metrics`; the time
+  to threshold at `threshold`, default each target's tier's).
 
   One input: report.md, report.json, curves.png (and selection.png). Several:
   comparison.md, comparison.json, comparison_curves.png (and
@@ -165,6 +171,12 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1):
   stem = 'comparison' if compare_ else 'report'
   data = {'experiment': experiment, 'results': results}
   text = markdown(experiment, results)
+  table = report_metrics.target_metrics(results, experiments[0], threshold)
+  data['metric_verdicts'] = report_metrics.metric_verdicts(results, table)
+  text += '\n'.join(report_metrics.markdown(table, data['metric_verdicts']))
+  data['metrics'] = {t: {m: {k: v for k, v in row.items() if k != 'per_run'}
+                         for m, row in methods.items()}
+                     for t, methods in table.items()}
   if compare_:
     data['verdicts'] = _verdicts(results, labels, phase, paths[0])
     text += '\n'.join(compare.verdict_markdown(data['verdicts']))

@@ -40,7 +40,38 @@ def load_records(workdir):
         'sources': records[0].get('sources', []),
         'records': records,
     }
+    if all('starts' in r for r in records):
+      merged[key]['starts'] = np.concatenate(
+          [np.asarray(r['starts']) for r in records])
+      merged[key]['envs'] = np.concatenate(
+          [np.asarray(r['envs']) for r in records])
   return merged
+
+
+CURVE_POINTS = 20  # Each run's success in every 5% of its budget.
+
+
+def curve(x, starts=None, envs=None, points=CURVE_POINTS):
+  """Each run's mean of `x` [R, E] in `points` equal parts of its budget:
+  [R, min(points, E)] (a run of fewer episodes than `points` gives one
+  point an episode, so that no part is empty).
+
+  A run's entries are ordered by the loop step at which each episode began
+  (then its env), `starts` and `envs` [R, E], as the episodes' k-th starts
+  of each env come: the log's own order is that in which episodes *end*,
+  and with 8 envs a run's first episodes to end are its quick ones, its
+  successes, so a curve in that order starts high and drops. Without
+  `starts` (records made before they were kept) the log's order.
+  """
+  x = np.asarray(x, dtype=np.float64)
+  if starts is not None:
+    # lexsort sorts by its last key first; stable, so entries of one
+    # episode (the updates budget unit) keep their order.
+    order = np.stack([np.lexsort((e, s)) for s, e in zip(
+        np.asarray(starts), np.asarray(envs), strict=True)])
+    x = np.take_along_axis(x, order, axis=1)
+  return np.stack([p.mean(1) for p in np.array_split(
+      x, max(1, min(points, x.shape[1])), axis=1)], 1)
 
 
 def phase_means(x):
@@ -144,6 +175,16 @@ def build_results(groups, time_limit=None, protocol=None,
             'ci95': list(stats.stratified_bootstrap_ci(final)),
             'per_run': np.round(final, 6).tolist(),  # Seeds in order.
         },
+        # Each run's success and reward in every 5% of its budget, ordered
+        # by the episodes' starts (`curve`); 'end' where the records predate
+        # `starts`. The board keeps reading the five phases, so that
+        # references and new entries are read at one resolution.
+        'curve': {'points': min(CURVE_POINTS, g['success'].shape[1]),
+                  'order': 'start' if 'starts' in g else 'end',
+                  'success': curve(g['success'], g.get('starts'),
+                                   g.get('envs')).round(6).tolist(),
+                  'reward': curve(g['returns'], g.get('starts'),
+                                  g.get('envs')).round(4).tolist()},
         'selection': selection_shares(g['records'], g['sources'],
                                       g['episodes']),
         # Provenance: the jobs' own training time, and the code and command

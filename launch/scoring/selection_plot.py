@@ -7,6 +7,17 @@ from launch.scoring import plots
 from launch.scoring import results as results_lib
 
 
+def smooth(x, window):
+  """Trailing moving average over `window` along the last axis of [R, E]
+  (the first values average what there is, the edge repeated)."""
+  if window <= 1:
+    return x
+  kernel = np.ones(window) / window
+  padded = np.pad(x, ((0, 0), (window - 1, 0)), mode='edge')
+  return np.apply_along_axis(lambda r: np.convolve(r, kernel, 'valid'), 1,
+                             padded)
+
+
 def selection_figure(selection):
   """The figure of `plot_selection`."""
   targets = sorted({t for t, _ in selection})
@@ -21,7 +32,7 @@ def selection_figure(selection):
   for (target, method), (names, shares) in selection.items():
     right = results_lib.right_sources(target, names)
     shares = np.asarray(shares, dtype=float)
-    shares = plots.smooth(shares.T, max(1, shares.shape[0] // 20))
+    shares = smooth(shares.T, max(1, shares.shape[0] // 20))
     x = np.arange(1, shares.shape[1] + 1)
     lengths.add(len(x))
     ax = grid.ax(target, method)

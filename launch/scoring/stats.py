@@ -65,9 +65,7 @@ def stratified_bootstrap_ci(scores, statistic=iqm, reps=2000, confidence=0.95,
     values = _iqm_rows_exact(resampled.reshape(reps, -1))
   else:
     values = np.array([statistic(r) for r in resampled])
-  alpha = (1 - confidence) / 2
-  lo, hi = np.quantile(values, [alpha, 1 - alpha])
-  return float(lo), float(hi)
+  return percentile_interval(values, confidence)
 
 
 def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
@@ -91,9 +89,7 @@ def iqm_difference(scores_a, scores_b, reps=2000, confidence=0.95, seed=0):
   ra = a[rng.integers(0, len(a), size=(reps, len(a)))]
   rb = b[rng.integers(0, len(b), size=(reps, len(b)))]
   diffs = trim_mean(ra, 0.25, axis=1) - trim_mean(rb, 0.25, axis=1)
-  alpha = (1 - confidence) / 2
-  lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
-  return iqm(a) - iqm(b), float(lo), float(hi)
+  return (iqm(a) - iqm(b),) + percentile_interval(diffs, confidence)
 
 
 def check_paired_seeds(seeds_a, seeds_b, tasks=None):
@@ -161,9 +157,7 @@ def stratified_mean_diff(a_by_task, b_by_task, reps=2000, confidence=0.95,
   diffs /= len(a_by_task)
   point = (np.mean([np.mean(a) for a in a_by_task])
            - np.mean([np.mean(b) for b in b_by_task]))
-  alpha = (1 - confidence) / 2
-  lo, hi = np.quantile(diffs, [alpha, 1 - alpha])
-  return float(point), float(lo), float(hi)
+  return (float(point),) + percentile_interval(diffs, confidence)
 
 
 MIN_RUNS = 5  # A bootstrap interval over fewer runs is too narrow to trust.
@@ -190,9 +184,8 @@ def percentile_interval(values, confidence):
   return float(lo), float(hi)
 
 
-# rliable's own default is 50,000 resamples; 10,000 keeps a board of ten
-# methods to seconds on 2 cores, and the Monte Carlo error of a 95%
-# percentile bound is then about 0.1 of the interval's own standard error.
+# rliable's default is 50,000 resamples; 10,000 keeps the board to seconds
+# (a 95% bound's Monte Carlo error: about 0.1 of the interval's own SE).
 REPS = 10_000
 
 
@@ -205,10 +198,8 @@ def _iqm_rows(x):
 
 
 def _iqm_rows_exact(x):
-  """`iqm` of each row of [B, n], bit for bit: scipy's partition, then the
-  mean of a contiguous copy of the middle (a strided view would be summed
-  in another order, off by an ulp now and then), in one call instead of B
-  (each resample's `trim_mean` call costs about 3 ms in scipy's wrapper)."""
+  """`iqm` of each row of [B, n], bit for bit, in one call instead of B:
+  scipy's partition, then the mean of a contiguous copy of the middle."""
   n = x.shape[1]
   cut = int(0.25 * n)
   middle = np.partition(x, (cut, n - cut - 1), axis=1)[:, cut:n - cut]
@@ -225,10 +216,8 @@ def task_arrays(by_task):
 @functools.lru_cache(maxsize=16)
 def _bootstrap_indices(seed, reps, sizes):
   """Per task of `sizes` (its run counts), the [reps, runs] run indices a
-  stratified resample draws from `seed`, task by task. They depend on the
-  seed and the run counts alone, never on the scores, so every row of a
-  board with the same run counts draws the same ones: drawn once and
-  shared, they are the same numbers bit for bit. Read-only."""
+  stratified resample draws from `seed`: the same for every row with those
+  run counts, so drawn once and shared. Read-only."""
   rng = np.random.default_rng(seed)
   out = tuple(rng.integers(0, n, (reps, n)) for n in sizes)
   for idx in out:
@@ -251,11 +240,21 @@ def bootstrap_iqms(by_task, reps=REPS, seed=0):
 
 @functools.lru_cache(maxsize=1024)
 def _bootstrap_iqms(key, reps, seed):
+  """`_iqm_rows` of the resamples, bit for bit (tests/test_stats.py), by
+  ranks: int16 ranks of the pooled scores sort about 3x faster than the
+  scores, and their middle reads back the same scores in the same order."""
   groups = [np.frombuffer(b, dtype=np.float64) for b in key]
   indices = _bootstrap_indices(seed, reps, tuple(len(g) for g in groups))
-  boot = np.concatenate([g[idx] for g, idx in zip(groups, indices,
-                                                   strict=True)], axis=1)
-  values = _iqm_rows(boot)
+  pooled = np.concatenate(groups)
+  order = np.argsort(pooled, kind='stable')
+  ranks = np.empty(len(pooled), np.int16 if len(pooled) < 2 ** 15 else int)
+  ranks[order] = np.arange(len(pooled))
+  starts = np.cumsum([0] + [len(g) for g in groups])
+  boot = np.concatenate([ranks[a:b][idx] for a, b, idx in zip(
+      starts[:-1], starts[1:], indices, strict=True)], axis=1)
+  boot.sort(axis=1)
+  cut = int(0.25 * boot.shape[1])  # As `_iqm_rows`'.
+  values = pooled[order][boot[:, cut:boot.shape[1] - cut]].mean(1)
   values.flags.writeable = False
   return values
 

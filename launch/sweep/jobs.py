@@ -277,6 +277,10 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'returns': np.round(log.returns, 4).tolist(),
       'success': log.success.astype(int).tolist(),
       'lengths': log.lengths.tolist(),
+      # Where each episode began (loop step, env): the curves' order
+      # (`launch.scoring.results.curve`); not hashed by benchmarks.sweep_hash.
+      'starts': log.starts.tolist(),
+      'envs': log.envs.tolist(),
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
       'protocol': config.get('protocol'),
