@@ -10,7 +10,10 @@ each episode began (`starts`, `envs`); this trains a short paper-protocol
 sweep and prints, per (target, method), each run's first phase and first
 5% read both ways, and their paired difference with a 95% bootstrap
 interval over runs: the bias of the shipped jumpstarts, which were read in
-the order of ends. Not a speed benchmark: no reference is timed.
+the order of ends; and the last 5% by ends, by starts, and by starts
+without the episodes that began after the budget cut off an env's
+(recorded only if quick: the bias at the other end, which the stored
+curves leave out). Not a speed benchmark: no reference is timed.
 """
 
 import os
@@ -46,12 +49,15 @@ def _interval(x, reps=10_000, seed=0):
 
 
 def orders(group, parts):
-  """[runs, parts] of a group's success by the order of ends (the log's)
-  and by the order of starts."""
-  by_end = results_lib.curve(group['success'], points=parts)
-  by_start = results_lib.curve(group['success'], group['starts'],
-                               group['envs'], points=parts)
-  return by_end, by_start
+  """[runs, parts] of a group's success by the order of ends (the log's),
+  by the order of starts with every episode, and by starts without those
+  that began after the budget cut off an env's episode (the curve new
+  results store, `results.complete`)."""
+  where = (group['starts'], group['envs'])
+  return (results_lib.curve(group['success'], points=parts),
+          results_lib.curve(group['success'], *where, points=parts),
+          results_lib.curve(group['success'], *where, group['lengths'],
+                            points=parts))
 
 
 def main(_):
@@ -66,15 +72,18 @@ def main(_):
         f'{config.num_seeds} runs of {config.episodes} episodes; workdir '
         f'{workdir}')
   print('| target | method | first phase by ends | by starts | bias (ends - '
-        'starts) [95% CI] | first 5% by ends | by starts |')
-  print('|---|---|---:|---:|---|---:|---:|')
+        'starts) [95% CI] | first 5% by ends | by starts | last 5% by ends | '
+        'by starts, all | by starts, complete (stored) |')
+  print('|---|---|---:|---:|---|---:|---:|---:|---:|---:|')
   for (target, method), g in sorted(results_lib.load_records(workdir).items()):
-    phase_end, phase_start = orders(g, results_lib.NUM_PHASES)
-    point_end, point_start = orders(g, results_lib.CURVE_POINTS)
+    phase_end, phase_start, _ = orders(g, results_lib.NUM_PHASES)
+    point_end, point_start, point_kept = orders(g, results_lib.CURVE_POINTS)
     d, lo, hi = _interval(phase_end[:, 0] - phase_start[:, 0])
     print(f'| {target} | {method} | {phase_end[:, 0].mean():.3f} | '
           f'{phase_start[:, 0].mean():.3f} | {d:+.3f} [{lo:+.3f}, {hi:+.3f}]'
-          f' | {point_end[:, 0].mean():.3f} | {point_start[:, 0].mean():.3f} |')
+          f' | {point_end[:, 0].mean():.3f} | {point_start[:, 0].mean():.3f} |'
+          f' {point_end[:, -1].mean():.3f} | {point_start[:, -1].mean():.3f} |'
+          f' {point_kept[:, -1].mean():.3f} |')
 
 
 if __name__ == '__main__':

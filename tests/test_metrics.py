@@ -125,6 +125,29 @@ def test_a_curve_does_not_depend_on_the_order_episodes_end():
   assert results_lib.curve(success, starts, envs).shape == (1, 4)
 
 
+def test_a_curve_ends_at_the_complete_cohort():
+  # Lengths 3, 3, 10, 14: env 0's next episode begins at 20, env 1's at
+  # 10, where the budget cut it off. Every episode here began before 10:
+  # all kept.
+  starts, envs = np.array([0, 3, 0, 6]), np.array([0, 0, 1, 0])
+  lengths = np.array([3, 3, 10, 14])
+  assert results_lib.complete(starts, envs, lengths).tolist() == [True] * 4
+  # A quick success of env 0 beginning at 20, after env 1's cut at 10:
+  # left out, and the curve ends on the cohort that began before 10.
+  starts, envs = np.append(starts, 20), np.append(envs, 0)
+  lengths = np.append(lengths, 2)
+  keep = results_lib.complete(starts, envs, lengths)
+  assert keep.tolist() == [True, True, True, True, False]
+  success = np.array([[1, 1, 0, 0, 1]])
+  got = results_lib.curve(success, starts[None], envs[None], lengths[None],
+                          points=2)
+  # Kept, by start: (0, env 0) 1, (0, env 1) 0, (3) 1, (6) 0.
+  assert got.tolist() == [[0.5, 0.5]]
+  # Without lengths, every episode: three parts of 5 -> [1/2, 1/2, 1].
+  assert results_lib.curve(success, starts[None], envs[None],
+                           points=3).tolist() == [[0.5, 0.5, 1.0]]
+
+
 # -- the board by each metric -------------------------------------------------
 
 def _entry(target, method, phases, episodes=600):
@@ -268,14 +291,25 @@ def test_a_tiny_sweep_keeps_20_point_curves_and_reports_the_metrics(tmp_path):
     assert curve['points'] == 20 and curve['order'] == 'start'
     assert np.asarray(curve['success']).shape == (2, 20)
     assert np.asarray(curve['reward']).shape == (2, 20)
-    # The curve's mean is the run's mean success (2 episodes a point).
-    per_run = np.asarray(entry['phases']['success_per_run']).mean(1)
-    np.testing.assert_allclose(np.asarray(curve['success']).mean(1), per_run,
-                               atol=1e-6)
   (path,) = [p for p in (workdir / 'runs').iterdir() if '__ppo__' in p.name]
   record = json.loads(path.read_text())
-  for starts, envs, lengths in zip(record['starts'], record['envs'],
-                                   record['lengths'], strict=True):
+  (ppo,) = [e for e in report['results'] if e['method'] == 'ppo']
+  for run, (starts, envs, lengths, success) in enumerate(zip(
+      record['starts'], record['envs'], record['lengths'], record['success'],
+      strict=True)):
+    # The curve, worked from the record: the episodes that began before
+    # the earliest step at which an env's episode was cut off, by start
+    # then env, in 20 parts.
+    ends = {}
+    for s, e, n in zip(starts, envs, lengths, strict=True):
+      ends[e] = max(ends.get(e, 0), s + n)
+    cut = min(ends.values())
+    kept = [x for s, e, x in sorted(zip(starts, envs, success, strict=True))
+            if s < cut]
+    assert 20 <= len(kept) <= 40
+    np.testing.assert_allclose(
+        ppo['curve']['success'][run],
+        [np.mean(p) for p in np.array_split(kept, 20)], atol=1e-6)
     for env in range(4):
       mine = sorted((s, n) for s, e, n in zip(starts, envs, lengths,
                                               strict=True) if e == env)

@@ -222,7 +222,9 @@ def test_the_rank_sort_of_the_resamples_is_the_score_sort_bit_for_bit():
     # Rounded scores: many ties, within and across tasks.
     groups = [np.round(rng.random(n), int(rng.integers(1, 4))) for n in sizes]
     got = stats.bootstrap_iqms(groups, reps=300, seed=trial)
-    indices = stats._bootstrap_indices(trial, 300, sizes)  # pylint: disable=protected-access
+    # The resamples as `aggregate_iqm` draws them: each task's runs, with
+    # replacement, task by task from one generator.
+    draws = np.random.default_rng(trial)
     expected = stats._iqm_rows(np.concatenate(  # pylint: disable=protected-access
-        [g[i] for g, i in zip(groups, indices, strict=True)], axis=1))
+        [g[draws.integers(0, len(g), (300, len(g)))] for g in groups], axis=1))
     assert np.array_equal(got, expected), trial

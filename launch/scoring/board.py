@@ -251,9 +251,10 @@ def _board(tier, protocol, rows, targets, budget_check, reps, rank_by,
     r['cost'] = None if r['yours'] else cost_ratio(tier, r['method'])
   taus = THRESHOLDS
   oriented_taus = _oriented(rank_by, [taus])[0]
-  bands = {m: improvement_lib.performance_profile_band(ranking[m], oriented_taus,
-                                                       reps=reps)
-           for m in order}
+  # Bands for the rows the profile panel draws in colour (`curve_rows`);
+  # the others are drawn grey, without.
+  bands = {r['method']: improvement_lib.performance_profile_band(
+      ranking[r['method']], oriented_taus, reps=reps) for r in curve_rows(table)}
   return {
       'tier': tier, 'protocol': protocol, 'targets': list(targets),
       'budget': budget, 'budget_check': budget_check, 'reps': reps,
@@ -263,8 +264,8 @@ def _board(tier, protocol, rows, targets, budget_check, reps, rank_by,
       'profiles': {m: improvement_lib.performance_profile(ranking[m], oriented_taus
                                                 ).round(4).tolist()
                    for m in order},
-      'profile_bands': {m: [b.round(4).tolist() for b in bands[m]]
-                        for m in order},
+      'profile_bands': {m: [b.round(4).tolist() for b in band]
+                        for m, band in bands.items()},
       'thresholds': taus.round(4).tolist()}
 
 

@@ -18,7 +18,7 @@ from hetero_suite import atomic
 
 _DPI = 90
 SUCCESS_LIMITS = (0.0, 1.0)
-_GREY = '#cccccc'
+GREY = _GREY = '#cccccc'  # Rows drawn for context.
 # Panels of 1.3 x 1.05 in: nine across are ~1,150 px at 90 dpi.
 PANEL = (1.3, 1.05)
 _MAX_COLS = 9

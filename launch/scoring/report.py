@@ -173,7 +173,8 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
   text = markdown(experiment, results)
   table = report_metrics.target_metrics(results, experiments[0], threshold)
   data['metric_verdicts'] = report_metrics.metric_verdicts(results, table)
-  text += '\n'.join(report_metrics.markdown(table, data['metric_verdicts']))
+  text += '\n'.join(report_metrics.markdown(table, data['metric_verdicts'])
+                    + ([''] if table else []))
   data['metrics'] = {t: {m: {k: v for k, v in row.items() if k != 'per_run'}
                          for m, row in methods.items()}
                      for t, methods in table.items()}

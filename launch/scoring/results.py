@@ -40,38 +40,78 @@ def load_records(workdir):
         'sources': records[0].get('sources', []),
         'records': records,
     }
-    if all('starts' in r for r in records):
-      merged[key]['starts'] = np.concatenate(
-          [np.asarray(r['starts']) for r in records])
-      merged[key]['envs'] = np.concatenate(
-          [np.asarray(r['envs']) for r in records])
+    # Where each episode began, for the curves (`curve`): only where every
+    # record holds it for every episode (-1 marks an episode of a loop
+    # resumed from a state saved before it was kept).
+    if all('starts' in r and min(map(min, r['starts'])) >= 0
+           for r in records):
+      for name in ('starts', 'envs', 'lengths'):
+        merged[key][name] = np.concatenate(
+            [np.asarray(r[name]) for r in records])
   return merged
 
 
 CURVE_POINTS = 20  # Each run's success in every 5% of its budget.
 
 
-def curve(x, starts=None, envs=None, points=CURVE_POINTS):
-  """Each run's mean of `x` [R, E] in `points` equal parts of its budget:
-  [R, min(points, E)] (a run of fewer episodes than `points` gives one
-  point an episode, so that no part is empty).
+def complete(starts, envs, lengths):
+  """[E] mask of one run's episodes that began before the budget cut off
+  any of its envs' episodes: `starts`, `envs`, `lengths` [E].
 
-  A run's entries are ordered by the loop step at which each episode began
-  (then its env), `starts` and `envs` [R, E], as the episodes' k-th starts
-  of each env come: the log's own order is that in which episodes *end*,
-  and with 8 envs a run's first episodes to end are its quick ones, its
-  successes, so a curve in that order starts high and drops. Without
-  `starts` (records made before they were kept) the log's order.
+  The run stops when its budget of episodes has ended, with an episode in
+  flight in each env; env e's began where its last recorded one ended. An
+  episode that began after the earliest of those was recorded only if it
+  was quick, a success more often than not, so a curve ordered by start
+  would end too high: it ends at that earliest cut instead, before which
+  every episode of every env was recorded. (An env that recorded no
+  episode is not seen, and not counted.)"""
+  ends = np.asarray(starts) + np.asarray(lengths)  # Each env's next start.
+  envs = np.asarray(envs)
+  cut = min(ends[envs == e].max() for e in np.unique(envs))
+  return np.asarray(starts) < cut
+
+
+def curve(x, starts=None, envs=None, lengths=None, points=CURVE_POINTS):
+  """Each run's mean of `x` [R, E] in `points` equal parts of its
+  episodes: [R, min(points, E)] (a run of fewer episodes than `points`
+  gives one point an episode, so that no part is empty).
+
+  With `starts`, `envs` and `lengths` [R, E] (where each episode began,
+  in which env, and how long it ran) a run's episodes are ordered by the
+  loop step at which they began, then by env, as each env's k-th episode
+  follows its (k-1)-th, and those that began after the budget cut off an
+  env's episode are left out (`complete`; all kept without `lengths`). The log's own order is that
+  in which episodes *end*: with 8 envs a run's first episodes to end are
+  its quick ones, its successes, so a curve in that order starts too
+  high. Without `starts` (records made before they were kept) the log's
+  order, all episodes.
   """
   x = np.asarray(x, dtype=np.float64)
-  if starts is not None:
-    # lexsort sorts by its last key first; stable, so entries of one
-    # episode (the updates budget unit) keep their order.
-    order = np.stack([np.lexsort((e, s)) for s, e in zip(
-        np.asarray(starts), np.asarray(envs), strict=True)])
-    x = np.take_along_axis(x, order, axis=1)
-  return np.stack([p.mean(1) for p in np.array_split(
-      x, max(1, min(points, x.shape[1])), axis=1)], 1)
+  if starts is None:
+    runs = list(x)
+  else:
+    runs = []
+    for xr, s, e, n in zip(x, np.asarray(starts), np.asarray(envs),
+                           [None] * len(x) if lengths is None
+                           else np.asarray(lengths), strict=True):
+      keep = np.ones(len(s), bool) if n is None else complete(s, e, n)
+      # lexsort sorts by its last key first; stable, so entries of one
+      # episode (the updates budget unit) keep their order.
+      order = np.lexsort((e[keep], s[keep]))
+      runs.append(xr[keep][order])
+  parts = max(1, min(points, min(len(r) for r in runs)))
+  return np.array([[p.mean() for p in np.array_split(r, parts)]
+                   for r in runs])
+
+
+def _curves(g):
+  """A group's `curve` entry: each run's success and reward curves."""
+  where = [g.get(k) for k in ('starts', 'envs', 'lengths')]
+  success = curve(g['success'], *where)
+  return {'points': success.shape[1],
+          'order': 'start' if where[0] is not None else 'end',
+          'success': success.round(6).tolist(),
+          'reward': curve(g['returns'], *where).round(4).tolist()}
 
 
 def phase_means(x):
@@ -179,12 +219,7 @@ def build_results(groups, time_limit=None, protocol=None,
         # by the episodes' starts (`curve`); 'end' where the records predate
         # `starts`. The board keeps reading the five phases, so that
         # references and new entries are read at one resolution.
-        'curve': {'points': min(CURVE_POINTS, g['success'].shape[1]),
-                  'order': 'start' if 'starts' in g else 'end',
-                  'success': curve(g['success'], g.get('starts'),
-                                   g.get('envs')).round(6).tolist(),
-                  'reward': curve(g['returns'], g.get('starts'),
-                                  g.get('envs')).round(4).tolist()},
+        'curve': _curves(g),
         'selection': selection_shares(g['records'], g['sources'],
                                       g['episodes']),
         # Provenance: the jobs' own training time, and the code and command

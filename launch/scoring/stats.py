@@ -215,13 +215,15 @@ def task_arrays(by_task):
 
 @functools.lru_cache(maxsize=16)
 def _bootstrap_indices(seed, reps, sizes):
-  """Per task of `sizes` (its run counts), the [reps, runs] run indices a
-  stratified resample draws from `seed`: the same for every row with those
-  run counts, so drawn once and shared. Read-only."""
+  """[reps, sum(sizes)]: the run indices, into the tasks' runs pooled, of
+  the stratified resamples drawn from `seed` (task by task, each within
+  its own runs): the same for every row with those run counts, so drawn
+  once and shared. Read-only."""
   rng = np.random.default_rng(seed)
-  out = tuple(rng.integers(0, n, (reps, n)) for n in sizes)
-  for idx in out:
-    idx.flags.writeable = False
+  starts = np.cumsum((0,) + sizes[:-1])
+  out = np.concatenate([rng.integers(0, n, (reps, n)) + a
+                        for n, a in zip(sizes, starts, strict=True)], axis=1)
+  out.flags.writeable = False
   return out
 
 
@@ -244,14 +246,11 @@ def _bootstrap_iqms(key, reps, seed):
   ranks: int16 ranks of the pooled scores sort about 3x faster than the
   scores, and their middle reads back the same scores in the same order."""
   groups = [np.frombuffer(b, dtype=np.float64) for b in key]
-  indices = _bootstrap_indices(seed, reps, tuple(len(g) for g in groups))
   pooled = np.concatenate(groups)
   order = np.argsort(pooled, kind='stable')
   ranks = np.empty(len(pooled), np.int16 if len(pooled) < 2 ** 15 else int)
   ranks[order] = np.arange(len(pooled))
-  starts = np.cumsum([0] + [len(g) for g in groups])
-  boot = np.concatenate([ranks[a:b][idx] for a, b, idx in zip(
-      starts[:-1], starts[1:], indices, strict=True)], axis=1)
+  boot = ranks[_bootstrap_indices(seed, reps, tuple(len(g) for g in groups))]
   boot.sort(axis=1)
   cut = int(0.25 * boot.shape[1])  # As `_iqm_rows`'.
   values = pooled[order][boot[:, cut:boot.shape[1] - cut]].mean(1)
