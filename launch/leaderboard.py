@@ -92,7 +92,8 @@ def main(argv):
   out = flags.FLAGS.out
   os.makedirs(out, exist_ok=True)
   with atomic.atomic_open(os.path.join(out, 'leaderboard.json'), 'w') as f:
-    json.dump({'boards': boards}, f, indent=1)
+    # Strict JSON: an unbounded interval end is null, never Infinity.
+    json.dump({'boards': boards}, f, indent=1, allow_nan=False)
   with atomic.atomic_open(os.path.join(out, 'leaderboard.md'), 'w') as f:
     f.write(board_render.markdown(boards))
   figures = board_plots.write_figures(boards, out)

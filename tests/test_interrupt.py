@@ -1,5 +1,6 @@
 """Ctrl-C and SIGTERM stop a sweep cleanly: every process gone within
-seconds, one line, the shell's status, and a rerun that resumes with the
+seconds, one line, the shell's status, and a rerun that resumes each cut
+job from its checkpoint (its record says from which episode) with the
 numbers of an uninterrupted sweep."""
 
 import os
@@ -17,12 +18,21 @@ from tests.test_launch import ROOT, _scores
 def _command(workdir):
   # Three jobs of one run each on two workers: when the first finishes,
   # the others are still training.
+  # Checkpoints every 0.3 s, so that the stop finds an unfinished job's.
   return [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
           '--config.targets=reacher3/g', '--config.methods=ppo',
           '--config.num_seeds=3', '--config.seeds_per_job=1',
           '--config.num_workers=2', '--config.episodes=40',
           '--config.ppo.rollout_length=32', '--config.ppo.num_envs=2',
-          '--config.ppo.update_epochs=1', f'--workdir={workdir}']
+          '--config.ppo.update_epochs=1', '--config.checkpoint_seconds=0.3',
+          f'--workdir={workdir}']
+
+
+def _unfinished_checkpoints(workdir):
+  """The `.pt`s of jobs whose result is not written yet."""
+  return [p for p in (workdir / 'resume').glob('*.pt')
+          if not p.name.startswith('.')
+          and not (workdir / 'runs' / f'{p.stem}.json').exists()]
 
 
 def _group_alive(pgid):
@@ -62,9 +72,13 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
                               env=dict(os.environ, MUJOCO_GL='egl'))
   try:
     deadline = time.time() + 180
-    while time.time() < deadline and 'finished' not in out.read_text():
+    # A job finished, and another's checkpoint written: the stop then
+    # keeps a run and part of a job.
+    while time.time() < deadline and not (
+        'finished' in out.read_text() and (workdir / 'resume').is_dir()
+        and _unfinished_checkpoints(workdir)):
       assert driver.poll() is None, err.read_text()
-      time.sleep(0.2)
+      time.sleep(0.05)
     assert 'finished' in out.read_text(), 'no job finished in 180 s'
     os.killpg(driver.pid, signum)
     sent = time.time()
@@ -77,8 +91,10 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
   assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr
   # The progress bar's last state, then one line.
   last = stderr.replace('\r', '\n').strip().splitlines()[-1]
-  match = re.fullmatch(rf'interrupted: (\d+) runs? kept in {workdir}; rerun '
-                       'the same command to resume', last)
+  match = re.fullmatch(rf'interrupted: (\d+) runs? kept in {workdir}, and '
+                       r'([\d,]+) of [\d,]+ episodes of \d+ unfinished jobs? '
+                       'in their checkpoints; rerun the same command to '
+                       'resume', last)
   assert match, stderr[-500:]
   assert stderr.count('interrupted') == 1
   kept = int(match.group(1))
@@ -88,11 +104,23 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
   assert not list(workdir.glob('**/.tmp-*'))
 
   if signum == signal.SIGINT:
+    from tests.test_resume import _checkpointed, _resumed_from  # pylint: disable=import-outside-toplevel
+    on_disk = {job: s['episodes_done']
+               for job, s in _checkpointed(workdir).items()}
+    assert on_disk and sum(on_disk.values()) == int(
+        match.group(2).replace(',', ''))
+    finished = set(_resumed_from(workdir))
     rerun = subprocess.run(_command(workdir), cwd=ROOT, capture_output=True,
                            text=True, check=False,
                            env=dict(os.environ, MUJOCO_GL='egl'))
     assert rerun.returncode == 0, rerun.stderr[-2000:]
     assert f'{3 - kept} jobs to run, {kept} runs already done' in rerun.stdout
+    # Each job the stop cut short resumed from its checkpoint (a restart
+    # would give the same numbers); one it had not started, from nothing.
+    resumed = {job: n for job, n in _resumed_from(workdir).items()
+               if job not in finished}
+    assert resumed == {job: on_disk.get(job, 0) for job in resumed}
+    assert any(resumed.values())
     whole = tmp_path / 'whole'
     subprocess.run(_command(whole), cwd=ROOT, capture_output=True,
                    check=True, env=dict(os.environ, MUJOCO_GL='egl'))

@@ -114,3 +114,49 @@ def test_reference_scores_of_both_protocols_are_complete():
       assert {r['protocol'] for r in results} == {protocol}
       assert {r['num_seeds'] for r in results} == {20}
       _check_sources(results)
+
+
+# The shipped modular rows made before a job recorded the pretrained file it
+# read (`launch.sweep.jobs`): they are named here, so that a new row
+# without its hash fails below rather than passing unseen.
+NO_PRETRAINED_HASH = {
+    ('ladder.json', 'modular_finetune_smp'),
+    ('ladder.json', 'modular_finetune_transformer'),
+    ('ladder.json', 'modular_zeroshot_smp'),
+    ('ladder.json', 'modular_zeroshot_transformer'),
+} | {(f'paper_protocol/{n}.json', m)
+     for n in ('reacher3', 'reacher4', 'insert3', 'insert4')
+     for m in ('modular_finetune_smp', 'modular_zeroshot_smp',
+               'modular_zeroshot_transformer')}
+
+
+def test_every_modular_row_names_the_shipped_pretrained_network():
+  """Each shipped row of a method that starts from a pretrained network
+  records its file's SHA-256 (`pretrained_sha256`), and that is the hash
+  `baselines/modular/models.json` gives the file of its tier and network
+  (paper_smp.pt for a paper-tier SMP row)."""
+  with open(os.path.join(os.path.dirname(baselines.SCORES_DIR), 'modular',
+                         'models.json')) as f:
+    index = json.load(f)
+  missing, checked = set(), 0
+  for sub, names in (('', ['ladder']), ('paper_protocol', [
+      'reacher3', 'reacher4', 'insert3', 'insert4'])):
+    for name in names:
+      rel = os.path.join(sub, name + '.json') if sub else name + '.json'
+      with open(os.path.join(baselines.SCORES_DIR, rel)) as f:
+        results = json.load(f)['results']
+      for r in results:
+        if not r['method'].startswith('modular_'):
+          continue
+        hashes = r.get('pretrained_sha256')
+        if hashes is None:
+          missing.add((rel, r['method']))
+          continue
+        network = r['method'].rsplit('_', 1)[1]
+        tier = 'ladder' if name == 'ladder' else 'paper'
+        assert set(hashes) == {f'{tier}_{network}.pt'}, (rel, r['method'])
+        for file, sha in hashes.items():
+          assert sha == index[file]['sha256'], (rel, r['method'], file)
+          checked += 1
+  assert missing == NO_PRETRAINED_HASH
+  assert checked == 4 + 8 * 2  # modular_critic_smp; finetune_transformer.

@@ -406,10 +406,12 @@ def test_a_plugin_from_the_tier_config_joins_the_ladder_board(tmp_path):
     point, lo, hi = mine[metric]
     assert lo <= point <= hi, (metric, mine[metric])
   assert mine['time_to_threshold'][0] <= 1.0 and 0 <= mine['reached'] <= 1
-  assert mine['vs_same_network']['reference'] == 'ppo'
-  assert set(mine['vs_same_network']['metrics']) == {
-      'area', 'jumpstart', 'final', 'time_to_threshold'}
-  assert len(mine['transfer_ratio']) == len(mine['forward_transfer']) == 3
+  # Against PPO on its network: no interval from 2 runs a target, as no
+  # group (issue 44).
+  same = mine['vs_same_network']
+  assert same['reference'] == 'ppo' and same['metrics'] is None
+  assert same['too_few'].startswith('2 run(s) on a target')
+  assert mine['transfer_ratio'] is None and mine['forward_transfer'] is None
   # Its curve is drawn (a row of yours always is), with intervals.
   assert len(mine['curve']) == 5 and all(len(c) == 3 for c in mine['curve'])
   for name in ('leaderboard.png', 'leaderboard_curves.png'):

@@ -78,7 +78,7 @@ def test_a_ratio_unbounded_in_some_resamples_has_no_upper_end():
   point, lo, hi = got['transfer_ratio']
   assert point == pytest.approx(1.5) and lo == pytest.approx(1.0)
   assert hi is None
-  json.dumps(got)  # No inf or NaN in the board's JSON.
+  json.dumps(got, allow_nan=False)  # No inf or NaN in the board's JSON.
 
 
 @pytest.mark.parametrize('bad', ['foo', '', 'Area', None])
@@ -322,3 +322,30 @@ def test_a_tiny_sweep_keeps_20_point_curves_and_reports_the_metrics(tmp_path):
   assert words == {('shaping', m) for m in metrics.METRICS}
   text = (workdir / 'report.md').read_text()
   assert '## Transfer metrics' in text and 'time to threshold (at 0.7)' in text
+
+
+def test_a_row_of_too_few_runs_gets_no_interval_and_is_never_first(tmp_path):
+  """A 1-run row ranks by its point, but it leads nothing: the summary's
+  "first" is the first grouped row, and against PPO on its network it
+  gets no interval (the guard the groups have, `stats.MIN_RUNS`)."""
+  from launch.scoring import board_render  # pylint: disable=import-outside-toplevel
+  entries = [_entry(t, m, _shifted(c)) for t in LADDER
+             for m, c in CURVES.items()]
+  entries += [_entry(t, 'one', [[0.9] * 5]) for t in LADDER]
+  path = tmp_path / 'r.json'
+  path.write_text(json.dumps({'experiment': 'ladder', 'results': entries}))
+  (b,) = board_lib.build([str(path)], reps=REPS, budget_check=False)
+  assert b['rows'][0]['method'] == 'one' and b['rows'][0]['group'] is None
+  same = b['rows'][0]['vs_same_network']
+  assert same['metrics'] is None and same['difference'] is None
+  assert 'fewer than the 5' in same['too_few']
+  assert b['rows'][0]['transfer_ratio'] is None
+  line = board_render.summary([b]).splitlines()[0]
+  assert 'first fast ' in line and 'first one' not in line
+  assert 'no interval vs ppo' in board_render.markdown([b])
+  # Every row too few: none is first, and the summary says why.
+  path.write_text(json.dumps({'experiment': 'ladder', 'results': [
+      _entry(t, m, [c]) for t in LADDER for m, c in CURVES.items()]}))
+  (b,) = board_lib.build([str(path)], reps=REPS, budget_check=False)
+  assert 'none in a group (each has fewer than 5 runs' in (
+      board_render.summary([b]))

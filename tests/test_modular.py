@@ -250,9 +250,13 @@ def test_the_pooled_normaliser_is_per_feature_over_all_tasks():
                             data[1][1][:, :3].ravel()])
   np.testing.assert_allclose(norm.mean[0, 0], samples.mean(), rtol=1e-4)
   np.testing.assert_allclose(norm.var[0, 0], samples.var(), rtol=1e-3)
+  # Its count: every sample of the feature, on top of the prior's 1e-4.
+  np.testing.assert_allclose(norm.count[0, 0], samples.size + 1e-4)
   # goal/x: one dim per task.
   goal = np.concatenate([data[0][1][:, 4], data[1][1][:, 6]])
   np.testing.assert_allclose(norm.mean[0, 2], goal.mean(), rtol=1e-4)
+  np.testing.assert_allclose(norm.var[0, 2], goal.var(), rtol=1e-3)
+  np.testing.assert_allclose(norm.count[0, 2], goal.size + 1e-4)
 
 
 @pytest.fixture(scope='module')
@@ -308,8 +312,12 @@ def test_modular_critic_takes_the_critic_and_normaliser_alone(tiny_model):
     assert torch.equal(a, b) and not torch.equal(a, c)
   assert torch.equal(critic.log_std, fresh.log_std)
   np.testing.assert_allclose(finetune.log_std.detach().numpy(), -0.7)
-  np.testing.assert_array_equal(critic.obs_norm.mean, finetune.obs_norm.mean)
-  assert not np.array_equal(critic.obs_norm.mean, fresh.obs_norm.mean)
+  # The whole normaliser: its mean, variance and count.
+  for stat in ('mean', 'var', 'count'):
+    np.testing.assert_array_equal(getattr(critic.obs_norm, stat),
+                                  getattr(finetune.obs_norm, stat))
+    assert not np.array_equal(getattr(critic.obs_norm, stat),
+                              getattr(fresh.obs_norm, stat)), stat
   with pytest.raises(ValueError, match='Unknown parts'):
     pretrain.load_into(fresh, pretrain.load_model(path), path, ('actr',))
 
@@ -327,8 +335,9 @@ def test_finetune_starts_every_run_from_the_pretrained_network(tiny_model):
     for r in range(3):
       torch.testing.assert_close(got[r], tensor[0], rtol=0, atol=0)
   np.testing.assert_allclose(agent.log_std.detach().numpy(), -0.7)
-  np.testing.assert_array_equal(agent.obs_norm.mean[2],
-                                payload['state']['obs_norm']['mean'][0])
+  for stat in ('mean', 'var', 'count'):
+    np.testing.assert_array_equal(getattr(agent.obs_norm, stat)[2],
+                                  payload['state']['obs_norm'][stat][0])
   # It learns: PPO's update moves the weights.
   venv = hetero_suite.VectorEnv.for_seeds('insert5', 'g', [0, 1, 2], 2)
   loop.train(agent, venv, 3, episodes=2, max_env_steps=48)

@@ -1,7 +1,10 @@
 """A job stopped mid-way resumes from its last checkpoint (launch/sweep/
 resume.py): SIGKILLed and rerun, a sweep ends with the numbers of an
-uninterrupted one, bit for bit; a plug-in without the pair restarts and
-the stop says so; a checkpoint of another config is refused in one line.
+uninterrupted one, bit for bit, and each job's record says it restored
+the episodes its checkpoint held (a restart would give the same numbers);
+a plug-in without the pair restarts and the stop says so; a checkpoint of
+another config is refused in one line; `resume.read`'s own refusals, and
+a stop between a checkpoint's two files, in process.
 
 Every shipped agent's state is checked in process, at a stop in the middle
 of an episode, in tests/test_train_state.py; here the launcher's side, with
@@ -117,13 +120,16 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterruptednumbers(tmp_path):
         [killed / 'resume' / f'*__{m.replace(":", "-")}__*.json'
          for m in METHODS], delay=random.uniform(0.0, 1.0))
   assert not list((killed / 'runs').glob('*.json')), 'a job had finished'
-  summaries = [json.loads(p.read_text())
-               for p in (killed / 'resume').glob('*.json')]
-  assert len(summaries) == len(METHODS) and all(
-      0 < s['episodes_done'] < s['episodes_budget'] for s in summaries)
+  on_disk = _checkpointed(killed)
+  assert len(on_disk) == len(METHODS) and all(
+      0 < s['episodes_done'] < s['episodes_budget'] for s in on_disk.values())
   rerun = subprocess.run(_command(killed, methods, *every), cwd=ROOT,
                          env=env, capture_output=True, text=True, check=False)
   assert rerun.returncode == 0, rerun.stderr[-2000:]
+  # Each job resumed from the checkpoint on disk, not from scratch: the
+  # numbers alone cannot tell (a deterministic restart gives the same).
+  assert _resumed_from(killed) == {
+      job: s['episodes_done'] for job, s in on_disk.items()}
   assert len(numbers(whole)) == len(METHODS)
   assert numbers(killed) == numbers(whole)
   # The per-update metrics too, line for line (those of the updates after
@@ -132,6 +138,22 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterruptednumbers(tmp_path):
     assert (killed / 'metrics' / path.name).read_text() == path.read_text()
   # A finished workdir holds no checkpoint.
   assert not list((killed / 'resume').iterdir())
+
+
+def _checkpointed(workdir):
+  """{job: its checkpoint's summary} of the checkpoints on disk, as the
+  `.pt` holds it (`resume.summary`)."""
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  # Not a write the kill cut short (`.tmp-*`, which pathlib's glob lists).
+  return {p.stem: resume.summary(str(p.with_suffix('.json')))
+          for p in (workdir / 'resume').glob('*.pt')
+          if not p.name.startswith('.')}
+
+
+def _resumed_from(workdir):
+  """{job: the episodes its record says it restored} of finished jobs."""
+  return {p.stem: json.loads(p.read_text())['resumed_from_episode']
+          for p in (workdir / 'runs').glob('*.json')}
 
 
 def test_ctrl_c_says_what_the_checkpoints_keep_and_who_restarts(tmp_path):
@@ -154,6 +176,17 @@ def test_ctrl_c_says_what_the_checkpoints_keep_and_who_restarts(tmp_path):
   # none, and restarts.
   assert [p.name for p in (workdir / 'resume').glob('*.pt')] == [
       'reacher3_g__ppo__s0-1.pt']
+  # The stop's count is the checkpoint's, and the rerun resumes from it;
+  # the plug-in without the pair starts afresh.
+  on_disk = _checkpointed(workdir)
+  assert on_disk['reacher3_g__ppo__s0-1']['episodes_done'] == int(
+      match.group(1).replace(',', ''))
+  rerun = subprocess.run(command, cwd=ROOT, env=env, capture_output=True,
+                         text=True, check=False)
+  assert rerun.returncode == 0, rerun.stderr[-2000:]
+  assert _resumed_from(workdir) == {
+      'reacher3_g__ppo__s0-1': int(match.group(1).replace(',', '')),
+      'reacher3_g__resume_plugins-NoPair__s0-1': 0}
 
 
 def test_a_checkpoint_of_another_config_is_refused_in_one_line(tmp_path):
@@ -246,3 +279,88 @@ def test_only_finished_jobs_lose_their_checkpoints(tmp_path):
   resume.remove_finished(str(tmp_path))
   assert sorted(p.name for p in (tmp_path / 'resume').iterdir()) == [
       'other.json', 'other.pt']
+
+
+# -- resume.read and write, in process -----------------------------------------
+
+def _job_and_config():
+  import types  # pylint: disable=import-outside-toplevel
+  from configs import reacher3  # pylint: disable=import-outside-toplevel
+  job = types.SimpleNamespace(key='reacher3_g__ppo__s0-1', method='ppo',
+                              target='reacher3/g', seeds=(0, 1))
+  return job, reacher3.get_config().to_dict()
+
+
+def _checkpoint(workdir, job, config, code, episodes):
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  resume.write(str(workdir), job, {
+      'format': resume.FORMAT, 'job': job.key,
+      'config_digest': resume.config_digest(config, job),
+      'code_version': code, 'episodes': episodes},
+      {'config_digest': resume.config_digest(config, job),
+       'episodes_done': episodes, 'episodes_budget': 300})
+
+
+def test_read_returns_a_checkpoint_of_this_code_and_config(tmp_path):
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  _checkpoint(tmp_path, job, config, 'abc', 17)
+  assert resume.read(str(tmp_path), job, config, 'abc')['episodes'] == 17
+
+
+def test_read_sets_aside_a_checkpoint_of_other_code(tmp_path, capsys):
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  _checkpoint(tmp_path, job, config, 'abc', 17)
+  assert resume.read(str(tmp_path), job, config, 'def') is None
+  assert ('its checkpoint is from code abc, not def; the job restarts'
+          in capsys.readouterr().out)
+  assert not list((tmp_path / 'resume').iterdir())  # Set aside: removed.
+
+
+def test_read_refuses_an_unreadable_checkpoint_in_one_line(tmp_path):
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  (tmp_path / 'resume').mkdir()
+  pt = tmp_path / 'resume' / f'{job.key}.pt'
+  pt.write_bytes(b'not a checkpoint')
+  with pytest.raises(ValueError, match='is not a readable checkpoint') as err:
+    resume.read(str(tmp_path), job, config, 'abc')
+  assert str(pt) in str(err.value) and '\n' not in str(err.value)
+
+
+def test_read_refuses_a_pt_of_another_config_without_its_json(tmp_path):
+  # The `.json` check before a sweep (`resume.check`) is not what stops it
+  # here: the `.json` is gone, and `read` refuses the `.pt` on its own.
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  other = dict(config, ppo=dict(config['ppo'], learning_rate=1e-4))
+  _checkpoint(tmp_path, job, other, 'abc', 17)
+  (tmp_path / 'resume' / f'{job.key}.json').unlink()
+  with pytest.raises(ValueError, match='written under another config'):
+    resume.read(str(tmp_path), job, config, 'abc')
+
+
+def test_a_stop_between_the_two_files_leaves_a_summary_of_the_pt(
+    tmp_path, monkeypatch):
+  """The `.pt` is written, then its `.json`: a SIGKILL between them (the
+  `.json` write never happens) leaves the older `.json`, and the summary
+  the stop message and the rerun's first line read is the new `.pt`'s."""
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  _checkpoint(tmp_path, job, config, 'abc', 17)
+  js = tmp_path / 'resume' / f'{job.key}.json'
+  old = js.read_text()
+
+  def killed(path, summary):
+    raise KeyboardInterrupt('SIGKILL between the two writes')
+  monkeypatch.setattr(resume, '_write_summary', killed)
+  with pytest.raises(KeyboardInterrupt):
+    _checkpoint(tmp_path, job, config, 'abc', 42)
+  assert js.read_text() == old and json.loads(old)['episodes_done'] == 17
+  assert resume.summary(str(js))['episodes_done'] == 42
+  assert resume.kept(str(tmp_path)) == (1, 42, 300)
+  assert resume.read(str(tmp_path), job, config, 'abc')['episodes'] == 42
+  # A `.pt` whose `.json` was never written counts too.
+  js.unlink()
+  assert resume.kept(str(tmp_path)) == (1, 42, 300)

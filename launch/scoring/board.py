@@ -164,9 +164,11 @@ def same_network(table, scores, seeds, rank_by, reps=stats.REPS):
   [d, lo, hi]} (the row minus PPO on its network,
   `launch.scoring.names.same_network_ppo`: `ppo` for an MLP row, `ppo_smp`
   for `apgt_a0.5@smp`), difference (that of `rank_by`), paired}; None for
-  that PPO itself, or where that PPO is not ranked on the board. And
-  `transfer_ratio`, `forward_transfer` (`metrics.ratios`: [1, 1, 1] and
-  [0, 0, 0] for that PPO itself; None where it is not ranked).
+  that PPO itself, or where that PPO is not ranked on the board; with
+  `too_few` (and no numbers) where either has fewer than `stats.MIN_RUNS`
+  runs on a target. And `transfer_ratio`, `forward_transfer`
+  (`metrics.ratios`: [1, 1, 1] and [0, 0, 0] for that PPO itself; None
+  where it is not ranked, or too few runs).
 
   Args:
     table: the ranked rows (dicts, with `method` and `base_method`).
@@ -178,6 +180,16 @@ def same_network(table, scores, seeds, rank_by, reps=stats.REPS):
     r['transfer_ratio'] = r['forward_transfer'] = None
     if ppo not in scores['area']:
       r['vs_same_network'] = None
+      continue
+    # As the groups: no interval from fewer than `stats.MIN_RUNS` runs on a
+    # target, on either side (one run collapses it to a point).
+    fewest = min(len(np.atleast_1d(x)) for m in (r['method'], ppo)
+                 for x in scores['area'][m])
+    if fewest < stats.MIN_RUNS:
+      r['vs_same_network'] = None if ppo == r['method'] else {
+          'reference': ppo, 'difference': None, 'metrics': None,
+          'paired': None, 'too_few': f'{fewest} run(s) on a target, fewer '
+          f'than the {stats.MIN_RUNS} an interval takes'}
       continue
     paired = seeds[r['method']] == seeds[ppo]
     r.update(metrics_lib.ratios(scores['area'][r['method']],
@@ -224,11 +236,12 @@ def _board(tier, protocol, rows, targets, budget_check, reps, rank_by,
       scores[m][row.name] = by_metric[m]
       entry[m] = list(stats.aggregate_iqm(by_metric[m], reps=reps))
     entry['reached'] = metrics_lib.reached_share(phases, threshold)
-    # The learning curve: the aggregate IQM of each phase, its interval
-    # below for the rows the curves figure draws (each interval is a sort
-    # of `reps` resamples).
-    entry['curve'] = [[round(stats.iqm(np.concatenate([p[:, k] for p in phases])), 4)]
-                      for k in range(results_lib.NUM_PHASES)]
+    # The learning curve: the aggregate IQM of each phase, [IQM, lo, hi];
+    # the interval (a sort of `reps` resamples) below, for the rows the
+    # curves figure draws, None for the others.
+    entry['curve'] = [
+        [round(stats.iqm(np.concatenate([p[:, k] for p in phases])), 4),
+         None, None] for k in range(results_lib.NUM_PHASES)]
     curve_phases[row.name] = phases
     table.append(entry)
     seeds[row.name] = board_rows.seeds_of(row, targets)

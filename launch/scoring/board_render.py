@@ -2,6 +2,7 @@
 
 from launch.scoring import board_rows
 from launch.scoring import names as names_lib
+from launch.scoring import stats
 
 
 # The transfer methods that have no row on a network over the links, and
@@ -20,10 +21,11 @@ NOT_ON_MODULAR = {
 CHOSEN_ON = {
     'modular_critic_smp': (
         'reacher4/g', 'the reacher4/g diagnostic '
-        '(baselines/diagnostics/paper/modular_finetune_parts/) found that '
-        'the distilled policy costs modular_finetune_smp its start and the '
-        'distilled critic costs nothing; the method was registered from '
-        'that one target before any measurement elsewhere'),
+        '(baselines/diagnostics/paper/modular_finetune_parts/) tried four '
+        'variants there, each resetting one part of the distilled start '
+        '(actor and log std, log std, critic, normaliser), and the best, '
+        'a fresh actor and log std, was kept as this method, before any '
+        'measurement on another target'),
 }
 
 
@@ -37,7 +39,8 @@ def _diff_cell(row):
   if row['vs_leader'] is None:
     return 'leader'
   # `vs_leader` is the leader minus the row; the cell reads the row minus
-  # the leader, so that a row behind its leader shows a negative number.
+  # the leader (behind it: negative, or positive for time to threshold,
+  # where less is better).
   d = [-row['vs_leader'][0], -row['vs_leader'][2], -row['vs_leader'][1]]
   mark = '' if row['paired'] else ' (unpaired)'
   return f'{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}]{mark}'
@@ -50,6 +53,8 @@ def _same_network_cell(row):
   if same is None:
     ppo = names_lib.same_network_ppo(row['base_method'])
     return 'reference' if ppo == row['method'] else '-'
+  if same.get('too_few'):
+    return f'no interval vs {same["reference"]}: {same["too_few"]}'
   d = same['difference']
   mark = '' if same['paired'] else ', unpaired'
   return (f'{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}] vs '
@@ -112,6 +117,10 @@ def _vs_ppo_table(b):
            '|---|---|' + '---|' * (len(metrics) + 2)]
   for r in rows:
     same = r['vs_same_network']
+    if same.get('too_few'):
+      lines.append(f'| {r["method"]} | {same["reference"]} | no interval: '
+                   f'{same["too_few"]} |' + ' |' * (len(metrics) + 1))
+      continue
     cells = [_signed(same['metrics'][m]) for m in metrics]
     mark = '' if same['paired'] else ' (unpaired)'
     lines.append(f'| {r["method"]} | {same["reference"]}{mark} | '
@@ -228,11 +237,17 @@ def summary(boards):
   for b in boards:
     rows = b['rows']
     head = f'{b["tier"]} tier, {b["protocol"]} protocol: '
-    if rows:
-      first = rows[0]
+    # First is the first row in a group: a row of too few runs is ranked
+    # by its point, but its interval says nothing, so it leads nothing.
+    first = next((r for r in rows if r['group'] is not None), None)
+    if first:
       head += (f'{len(rows)} ranked by {LABELS[b["rank_by"]]} in '
                f'{b["groups"]} groups; first {first["method"]} '
                f'{_cell(first[b["rank_by"]])}')
+    elif rows:
+      head += (f'{len(rows)} ranked by {LABELS[b["rank_by"]]}, none in a '
+               f'group (each has fewer than {stats.MIN_RUNS} runs on a '
+               'target)')
     else:
       head += 'nothing ranked'
     if not b['budget_check']:

@@ -73,8 +73,9 @@ def complete(starts, envs, lengths):
 
 def curve(x, starts=None, envs=None, lengths=None, points=CURVE_POINTS):
   """Each run's mean of `x` [R, E] in `points` equal parts of its
-  episodes: [R, min(points, E)] (a run of fewer episodes than `points`
-  gives one point an episode, so that no part is empty).
+  episodes: [R, min(points, the fewest episodes a run keeps)] (fewer
+  episodes than `points` give one point an episode, so that no part is
+  empty).
 
   With `starts`, `envs` and `lengths` [R, E] (where each episode began,
   in which env, and how long it ran) a run's episodes are ordered by the

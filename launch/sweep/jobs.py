@@ -193,9 +193,11 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   checkpoints = resume.Checkpoints.of(job, config, metrics_path, agent, venv,
                                       code_version())
   saved = checkpoints.restore() if checkpoints else None
+  resumed_from = 0
   if saved is not None:
     updates, tally = saved['updates'], saved['tally']
     start -= saved['wall_seconds']
+    resumed_from = int(tally['episodes'])
   counters = saved and (saved['board'] or _board_counters(updates, config))
   board = _tensorboard_writer(job, config, metrics_path, counters,
                               checkpoints is not None)
@@ -283,6 +285,10 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       'envs': log.envs.tolist(),
       'env_steps': log.env_steps.tolist(),
       'updates': updates,
+      # The learning episodes the job restored from its checkpoint (0 for
+      # a job that started afresh): a rerun says, and its tests check,
+      # that it resumed rather than restarted. Not hashed.
+      'resumed_from_episode': resumed_from,
       'protocol': config.get('protocol'),
       'budget_unit': config.get('budget_unit', 'episodes'),
       'sources': source_ids,

@@ -11,7 +11,11 @@ update boundary:
     <workdir>/resume/<job>.json   what it holds, for the stop message
 
 Both are written atomically, the `.pt` first, so a SIGKILL at any moment
-leaves the last whole checkpoint. A rerun continues each unfinished job
+leaves the last whole checkpoint. The `.pt` holds its own summary, and the
+`.json` is written from it with the `.pt`'s SHA-256: a SIGKILL between the
+two leaves the older `.json`, which then names another file, and the
+summary is read from the `.pt` itself (`summary`), so the stop message
+never claims more or less than the checkpoint holds. A rerun continues each unfinished job
 from its checkpoint, and the finished result equals an uninterrupted run's
 bit for bit on the same CPU (tests/test_resume.py). A job's checkpoint is
 deleted once its result is written, so a finished workdir holds none; that
@@ -70,13 +74,46 @@ def config_digest(config, job):
 
 def write(workdir, job, state, summary):
   """Writes `job`'s checkpoint atomically: `state` (a tree of tensors and
-  plain data) to the `.pt`, then `summary` (plain JSON) beside it."""
+  plain data) with `summary` (plain JSON) in it to the `.pt`, then, from
+  the `.pt` in place, `summary` and the `.pt`'s SHA-256 beside it."""
   pt, js = paths(workdir, job)
   os.makedirs(os.path.dirname(pt), exist_ok=True)
   with atomic.atomic_open(pt, 'wb') as f:
-    torch.save(state, f)
-  with atomic.atomic_open(js, 'w') as f:
+    torch.save(dict(state, summary=summary), f)
+  _write_summary(js, dict(summary, pt_sha256=_sha256(pt)))
+
+
+def _write_summary(path, summary):
+  with atomic.atomic_open(path, 'w') as f:
     json.dump(summary, f)
+
+
+def _sha256(path):
+  digest = hashlib.sha256()
+  with open(path, 'rb') as f:
+    for block in iter(lambda: f.read(1 << 20), b''):
+      digest.update(block)
+  return digest.hexdigest()
+
+
+def summary(js):
+  """The summary of the checkpoint whose `.json` is `js`: the `.json`'s,
+  where it names the `.pt` in place (by SHA-256), else the `.pt`'s own
+  (a stop between the two writes); None without a readable `.pt`."""
+  pt = js[:-len('.json')] + '.pt'
+  try:
+    with open(js) as f:
+      found = json.load(f)
+  except (OSError, ValueError):
+    found = None
+  if not os.path.exists(pt):
+    return None
+  if found is not None and found.get('pt_sha256') == _sha256(pt):
+    return found
+  try:
+    return torch.load(pt, weights_only=True).get('summary')
+  except Exception:  # pylint: disable=broad-except
+    return None  # Unreadable: the job's own read says so.
 
 
 def read(workdir, job, config, code_version):
@@ -93,8 +130,10 @@ def read(workdir, job, config, code_version):
   try:
     state = torch.load(pt, weights_only=True)
   except Exception as err:  # pylint: disable=broad-except
-    raise ValueError(f'{pt} is not a readable checkpoint ({err}); delete it '
-                     'to restart the job.') from None
+    # One line: torch's own message runs to several.
+    first = (str(err).strip().splitlines() or [type(err).__name__])[0]
+    raise ValueError(f'{pt} is not a readable checkpoint ({first}); delete '
+                     'it to restart the job.') from None
   if not isinstance(state, dict) or state.get('format') != FORMAT:
     raise ValueError(f'{pt} is not a {FORMAT} checkpoint; delete it to '
                      'restart the job.')
@@ -145,12 +184,10 @@ def check(workdir, pending, config):
   """
   for job in pending:
     _, js = paths(workdir, job)
-    try:
-      with open(js) as f:
-        digest = json.load(f).get('config_digest')
-    except (OSError, ValueError):
-      continue  # None, or half of one: the job's own read decides.
-    if digest != config_digest(config, job):
+    found = summary(js)
+    if found is None:
+      continue  # None, or none readable: the job's own read decides.
+    if found.get('config_digest') != config_digest(config, job):
       raise ValueError(f'{js[:-5]}.pt was written under another config than '
                        "this sweep's (or for another job); delete it to "
                        'restart the job.')
@@ -159,15 +196,13 @@ def check(workdir, pending, config):
 def kept(workdir):
   """(jobs, episodes, budget episodes) the workdir's checkpoints hold."""
   jobs = episodes = budget = 0
-  for path in glob.glob(os.path.join(workdir, DIR, '*.json')):
-    try:
-      with open(path) as f:
-        summary = json.load(f)
-    except (OSError, ValueError):
+  for path in glob.glob(os.path.join(workdir, DIR, '*.pt')):
+    found = summary(path[:-len('.pt')] + '.json')
+    if found is None:
       continue
     jobs += 1
-    episodes += summary['episodes_done']
-    budget += summary['episodes_budget']
+    episodes += found['episodes_done']
+    budget += found['episodes_budget']
   return jobs, episodes, budget
 
 
