@@ -65,7 +65,7 @@ setuptools.setup(
                  'shimmy==2.0.1',
                  'gymnasium==1.4.0',
                  'imageio-ffmpeg==0.8.2', 'tensorboard==2.22.0'],
-        'ray': ['ray==2.60.0'],
+        'ray': ['ray==2.60.0', 'pyarrow==25.0.1'],
         'gym': ['shimmy==2.0.1', 'gymnasium==1.4.0'],
         # --config.tensorboard=True (launch/sweep/tensorboard_log.py).
         'tensorboard': ['tensorboard==2.22.0'],

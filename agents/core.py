@@ -17,6 +17,7 @@ launcher; register it by name with `register`, or name it by import path
 
 import abc
 import dataclasses
+import difflib
 import importlib
 import inspect
 from typing import Any, Callable, Dict, Mapping, Optional
@@ -245,7 +246,17 @@ def resolve(name: str) -> AgentFactory:
                        f'{name!r}: {err}.') from None
     factory = getattr(module, attr, None)
     if not callable(factory):
-      raise ValueError(f'{name!r} does not name a callable agent factory.')
+      # Its module's callables, the nearest first: a case slip
+      # (`goalbc:GoalBc`) is the usual cause.
+      names = [n for n in dir(module)
+               if not n.startswith('_') and callable(getattr(module, n))]
+      close = difflib.get_close_matches(attr, names, n=1, cutoff=0.6) or [
+          n for n in names if n.lower() == attr.lower()]
+      hint = f'; did you mean {module_name}:{close[0]}?' if close else (
+          f'; {module_name} has {", ".join(sorted(names)[:8])}' if names
+          else '')
+      raise ValueError(f'{name!r} does not name a callable agent factory'
+                       f'{hint}')
     return factory
   raise ValueError(f'Unknown agent {name!r}; registered agents: '
                    f'{", ".join(registered_names())}, or an import path '

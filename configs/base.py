@@ -92,12 +92,19 @@ def get_config(protocol=protocols.DEFAULT):
   # a workdir made with it resumes without it, and vice versa.
   config.tensorboard = False
   # Mid-job checkpoints: a running job writes its whole state (agent, envs,
-  # loop, records so far) to <workdir>/resume/ at an update boundary about
-  # this often, so a stop (Ctrl-C, SIGTERM, SIGKILL) loses at most this much
-  # of a job's work and the rerun continues it bit for bit
-  # (launch/sweep/resume.py; local launcher only). 0 writes none. It changes
-  # no number.
+  # loop, records so far) to checkpoint_dir at an update boundary about
+  # this often, so a stop (Ctrl-C, SIGTERM, SIGKILL, a lost Ray worker)
+  # loses at most this much of a job's work and the rerun (or Ray's retry)
+  # continues it bit for bit (launch/sweep/resume.py). 0 writes none. It
+  # changes no number.
   config.checkpoint_seconds = 60.0
+  # Where: empty for <workdir>/resume; on Ray, a directory every node
+  # mounts or a URI pyarrow opens (file://, s3://, gs://), checked before
+  # any job starts (launch/sweep/storage.py). One sweep's own.
+  config.checkpoint_dir = ''
+  # Ray: how often a task whose worker or node was lost is retried (it
+  # resumes from its checkpoint); a job that raises is not retried.
+  config.ray_max_retries = 3
   # After training, export each target's best PPO run (by deterministic
   # success on 100 fresh episodes) as a source model (configs/sources.py).
   config.export_sources = False

@@ -114,7 +114,12 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
                            text=True, check=False,
                            env=dict(os.environ, MUJOCO_GL='egl'))
     assert rerun.returncode == 0, rerun.stderr[-2000:]
-    assert f'{3 - kept} jobs to run, {kept} runs already done' in rerun.stdout
+    # Its first line names the jobs it resumes and the episodes they keep.
+    plural = {1: ''}
+    assert (f'{3 - kept} job{plural.get(3 - kept, "s")} to run: '
+            f'{len(on_disk)} resumed ({sum(on_disk.values()):,} episodes '
+            f'kept), {kept} run{plural.get(kept, "s")} already done'
+            in rerun.stdout), rerun.stdout
     # Each job the stop cut short resumed from its checkpoint (a restart
     # would give the same numbers); one it had not started, from nothing.
     resumed = {job: n for job, n in _resumed_from(workdir).items()

@@ -241,3 +241,14 @@ def test_verdicts_of_report_entries():
   with pytest.raises(ValueError, match='episode budget 10 vs 20'):
     compare.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
                     'a', {'b'})
+
+
+def test_a_misspelt_plugin_attribute_gets_did_you_mean():
+  from agents import core  # pylint: disable=import-outside-toplevel
+  # A case slip: the module's own callable, by its right name.
+  with pytest.raises(ValueError, match=r"'agents\.ppo:Ppo' does not name a "
+                     r'callable agent factory; did you mean agents\.ppo:PPO\?'):
+    core.resolve('agents.ppo:Ppo')
+  # Nothing near: what the module has.
+  with pytest.raises(ValueError, match='; agents.ppo has '):
+    core.resolve('agents.ppo:Zzzzzz')

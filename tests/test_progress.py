@@ -110,6 +110,27 @@ def test_a_job_is_counted_once_whichever_comes_first():
   assert progress.eta() == 0.0
 
 
+def test_a_job_that_starts_again_counts_afresh_from_its_checkpoint():
+  # A Ray task retried after its worker died sends its start again, then
+  # the episodes its checkpoint holds: those after it are no longer done.
+  for plain in (True, False):
+    clock = Clock()
+    progress = _progress(clock, plain=plain,
+                         file=io.StringIO() if plain else Tty())
+    _start(progress)
+    progress.add(80, 0, 'a')
+    progress.add(50, 0, 'b')
+    assert progress.done == 130
+    progress.add(0, 0, 'a')  # Restarted ...
+    assert progress.done == 50
+    progress.add(60, 0, 'a')  # ... from a checkpoint of 60 episodes.
+    assert progress.done == 110
+    if not plain:
+      assert progress.bar.n == 110
+    progress.job_done(JOBS[0], 'finished a in 10 s')
+    assert progress.done == 250
+
+
 def test_finished_lines_go_to_stdout_and_the_plain_lines_to_the_file(capsys):
   clock = Clock()
   out = io.StringIO()

@@ -145,7 +145,8 @@ def _checkpointed(workdir):
   `.pt` holds it (`resume.summary`)."""
   from launch.sweep import resume  # pylint: disable=import-outside-toplevel
   # Not a write the kill cut short (`.tmp-*`, which pathlib's glob lists).
-  return {p.stem: resume.summary(str(p.with_suffix('.json')))
+  store = resume.store_of(str(workdir), {})
+  return {p.stem: resume.summary(store, p.stem)
           for p in (workdir / 'resume').glob('*.pt')
           if not p.name.startswith('.')}
 
@@ -227,6 +228,19 @@ def test_a_bad_checkpoint_interval_is_one_line(tmp_path, seconds):
   assert not (tmp_path / 'wd').exists()
 
 
+@pytest.mark.parametrize('flag, key', [
+    ('--config.checkpoint_dir=nosuchscheme://bucket/ck', 'checkpoint_dir'),
+    ('--config.ray_max_retries=-1', 'ray_max_retries')])
+def test_a_bad_checkpoint_dir_or_retry_count_is_one_line(tmp_path, flag, key):
+  proc = subprocess.run(
+      _command(tmp_path / 'wd', 'ppo', flag), cwd=ROOT, env=_env(tmp_path),
+      capture_output=True, text=True, check=False)
+  assert proc.returncode != 0 and 'Traceback' not in proc.stderr
+  last = proc.stderr.strip().splitlines()[-1]
+  assert last.startswith('error: ') and key in last, proc.stderr[-2000:]
+  assert not (tmp_path / 'wd').exists()
+
+
 @pytest.mark.parametrize('first_with_key', [True, False])
 def test_a_resumed_job_keeps_its_tensorboard_curves_whole(tmp_path,
                                                           first_with_key):
@@ -276,7 +290,7 @@ def test_only_finished_jobs_lose_their_checkpoints(tmp_path):
                '.tmp-cut.pt'):
     (tmp_path / 'resume' / name).write_text('x')
   (tmp_path / 'runs' / 'done.json').write_text('{}')
-  resume.remove_finished(str(tmp_path))
+  resume.remove_finished(_store(tmp_path), str(tmp_path))
   assert sorted(p.name for p in (tmp_path / 'resume').iterdir()) == [
       'other.json', 'other.pt']
 
@@ -291,9 +305,15 @@ def _job_and_config():
   return job, reacher3.get_config().to_dict()
 
 
+def _store(workdir):
+  """The default checkpoint store of `workdir` (`<workdir>/resume`)."""
+  from launch.sweep import resume  # pylint: disable=import-outside-toplevel
+  return resume.store_of(str(workdir), {})
+
+
 def _checkpoint(workdir, job, config, code, episodes):
   from launch.sweep import resume  # pylint: disable=import-outside-toplevel
-  resume.write(str(workdir), job, {
+  resume.write(_store(workdir), job, {
       'format': resume.FORMAT, 'job': job.key,
       'config_digest': resume.config_digest(config, job),
       'code_version': code, 'episodes': episodes},
@@ -305,14 +325,14 @@ def test_read_returns_a_checkpoint_of_this_code_and_config(tmp_path):
   from launch.sweep import resume  # pylint: disable=import-outside-toplevel
   job, config = _job_and_config()
   _checkpoint(tmp_path, job, config, 'abc', 17)
-  assert resume.read(str(tmp_path), job, config, 'abc')['episodes'] == 17
+  assert resume.read(_store(tmp_path), job, config, 'abc')['episodes'] == 17
 
 
 def test_read_sets_aside_a_checkpoint_of_other_code(tmp_path, capsys):
   from launch.sweep import resume  # pylint: disable=import-outside-toplevel
   job, config = _job_and_config()
   _checkpoint(tmp_path, job, config, 'abc', 17)
-  assert resume.read(str(tmp_path), job, config, 'def') is None
+  assert resume.read(_store(tmp_path), job, config, 'def') is None
   assert ('its checkpoint is from code abc, not def; the job restarts'
           in capsys.readouterr().out)
   assert not list((tmp_path / 'resume').iterdir())  # Set aside: removed.
@@ -325,7 +345,7 @@ def test_read_refuses_an_unreadable_checkpoint_in_one_line(tmp_path):
   pt = tmp_path / 'resume' / f'{job.key}.pt'
   pt.write_bytes(b'not a checkpoint')
   with pytest.raises(ValueError, match='is not a readable checkpoint') as err:
-    resume.read(str(tmp_path), job, config, 'abc')
+    resume.read(_store(tmp_path), job, config, 'abc')
   assert str(pt) in str(err.value) and '\n' not in str(err.value)
 
 
@@ -338,7 +358,7 @@ def test_read_refuses_a_pt_of_another_config_without_its_json(tmp_path):
   _checkpoint(tmp_path, job, other, 'abc', 17)
   (tmp_path / 'resume' / f'{job.key}.json').unlink()
   with pytest.raises(ValueError, match='written under another config'):
-    resume.read(str(tmp_path), job, config, 'abc')
+    resume.read(_store(tmp_path), job, config, 'abc')
 
 
 def test_a_stop_between_the_two_files_leaves_a_summary_of_the_pt(
@@ -352,15 +372,20 @@ def test_a_stop_between_the_two_files_leaves_a_summary_of_the_pt(
   js = tmp_path / 'resume' / f'{job.key}.json'
   old = js.read_text()
 
-  def killed(path, summary):
-    raise KeyboardInterrupt('SIGKILL between the two writes')
-  monkeypatch.setattr(resume, '_write_summary', killed)
+  from launch.sweep import storage  # pylint: disable=import-outside-toplevel
+  write = storage.Directory.write
+
+  def killed(self, name, data):
+    if name.endswith('.json'):
+      raise KeyboardInterrupt('SIGKILL between the two writes')
+    write(self, name, data)
+  monkeypatch.setattr(storage.Directory, 'write', killed)
   with pytest.raises(KeyboardInterrupt):
     _checkpoint(tmp_path, job, config, 'abc', 42)
   assert js.read_text() == old and json.loads(old)['episodes_done'] == 17
-  assert resume.summary(str(js))['episodes_done'] == 42
-  assert resume.kept(str(tmp_path)) == (1, 42, 300)
-  assert resume.read(str(tmp_path), job, config, 'abc')['episodes'] == 42
+  assert resume.summary(_store(tmp_path), job.key)['episodes_done'] == 42
+  assert resume.kept(_store(tmp_path)) == (1, 42, 300)
+  assert resume.read(_store(tmp_path), job, config, 'abc')['episodes'] == 42
   # A `.pt` whose `.json` was never written counts too.
   js.unlink()
-  assert resume.kept(str(tmp_path)) == (1, 42, 300)
+  assert resume.kept(_store(tmp_path)) == (1, 42, 300)

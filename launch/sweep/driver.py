@@ -20,6 +20,7 @@ from launch.sweep import experiment as experiment_lib
 from launch.sweep import export
 from launch.sweep import jobs as jobs_lib
 from launch.sweep import progress as progress_lib
+from launch.sweep import ray_executor
 from launch.sweep import resume
 from launch.scoring import report as report_lib
 from launch.sweep import tensorboard_log
@@ -84,24 +85,27 @@ def run(config, workdir=None, launcher='local', ray_address=None,
   restarting = experiment_lib.check_agents(experiment, plain)
   export.check_export(experiment, workdir, overwrite)
   if launcher == 'ray':
-    executors.check_ray()
+    ray_executor.check_ray()
+  # Where the jobs write checkpoints (`launch.sweep.resume`): a bad URI is
+  # refused here, before anything is written.
+  store = resume.store_of(workdir, plain)
   plain['source_sha256'] = experiment.source_sha256()
   plain['command'] = command or default_command()
   with executors.interrupts_raise():
     try:
-      return _run(experiment, workdir, plain, launcher, ray_address)
+      return _run(experiment, workdir, plain, launcher, ray_address, store)
     except Interrupted as err:
-      err.message = _stop_message(experiment, workdir, restarting)
+      err.message = _stop_message(experiment, workdir, restarting, store)
       raise
 
 
-def _stop_message(experiment, workdir, restarting):
+def _stop_message(experiment, workdir, restarting, store):
   """What a stop kept: the finished runs, the unfinished jobs' episodes
   up to their checkpoints, and which methods' jobs restart whole."""
   kept = sum(1 for run in workdir_lib.completed_runs(workdir)
              if run[0] in experiment.targets)
   out = f'{kept} run{"" if kept == 1 else "s"} kept in {workdir}'
-  jobs, episodes, budget = resume.kept(workdir)
+  jobs, episodes, budget = resume.kept(store)
   if jobs:
     out += (f', and {episodes:,} of {budget:,} episodes of {jobs} unfinished '
             f'job{"" if jobs == 1 else "s"} in their checkpoints')
@@ -112,17 +116,17 @@ def _stop_message(experiment, workdir, restarting):
   return out + '; rerun the same command to resume'
 
 
-def _run(experiment, workdir, plain, launcher, ray_address):
+def _run(experiment, workdir, plain, launcher, ray_address, store):
   config = experiment.config
   # Ray is connected to before the workdir is touched: a cluster that
   # cannot be reached leaves nothing behind.
-  disconnect = (executors.connect_ray(config.num_workers, ray_address)
+  disconnect = (ray_executor.connect_ray(config.num_workers, ray_address)
                 if launcher == 'ray' else (lambda: None))
   try:
     workdir_lib.create(workdir)
     with workdir_lib.Lock(workdir):
       workdir_lib.prepare(workdir, plain)
-      _train(experiment, workdir, plain, launcher)
+      _train(experiment, workdir, plain, launcher, store)
       out = export.export_dir(config, workdir)
       if out is not None:
         export.export_sources(workdir, experiment, out, plain['command'])
@@ -131,25 +135,51 @@ def _run(experiment, workdir, plain, launcher, ray_address):
     disconnect()
 
 
-def _train(experiment, workdir, plain, launcher):
-  """Trains every run the workdir does not hold yet."""
+def _plural(n, word):
+  return f'{n:,} {word}{"" if n == 1 else "s"}'
+
+
+def _first_line(store, jobs, done, config):
+  """`12 jobs to run: 2 resumed (12,923 episodes kept), 0 runs already
+  done`: the jobs whose checkpoint (of this code) the rerun continues,
+  and the learning episodes those hold."""
+  resumed = episodes = 0
+  for job in jobs:
+    found = resume.summary(store, job.key)
+    if found and found.get('code_version') in (
+        None, jobs_lib.code_version(job, config)):
+      resumed += 1
+      episodes += found['episodes_done']
+  out = f'{_plural(len(jobs), "job")} to run'
+  if resumed:
+    out += f': {resumed} resumed ({_plural(episodes, "episode")} kept)'
+  return out + f', {_plural(done, "run")} already done'
+
+
+def _train(experiment, workdir, plain, launcher, store):
+  """Trains every run the workdir does not hold yet, the jobs writing
+  their checkpoints to `store`."""
   config = experiment.config
   jobs = experiment.pending_jobs(workdir_lib.completed_runs(workdir))
   done = len(experiment.seeds) * len(experiment.targets) * len(
       experiment.methods) - sum(len(j.seeds) for j in jobs)
-  print(f'{config.name}: {len(jobs)} jobs to run, {done} runs already done, '
+  checkpointing = jobs and plain.get('checkpoint_seconds', 60)
+  if checkpointing and launcher == 'ray':
+    ray_executor.check_store_on_ray(store)
+  if jobs:
+    resume.claim(store, workdir, plain)
+    resume.remove_finished(store, workdir)
+    resume.check(store, jobs, plain)
+  print(f'{config.name}: {_first_line(store, jobs, done, plain)}, '
         f'workdir {workdir}', flush=True)
   if not jobs:
     return
   start = time.time()
   progress = progress_lib.Progress(jobs, config.episodes, done_runs=done)
 
-  resume.remove_finished(workdir)
-  resume.check(workdir, jobs, plain)
-
   def finished(job, record, checkpoint):
     workdir_lib.write_result(workdir, job, record, checkpoint)
-    resume.remove(workdir, job)  # The result holds it all now.
+    resume.remove(store, job)  # The result holds it all now.
     progress.job_done(job, f'finished {job.key} in '
                       f'{record["wall_seconds"]:.0f} s')
 
@@ -157,9 +187,10 @@ def _train(experiment, workdir, plain, launcher):
     if launcher == 'local':
       executors.run_local(
           jobs, plain, lambda job: workdir_lib.metrics_path(workdir, job),
-          progress, finished, config.num_workers)
+          progress, finished, config.num_workers, store)
     else:
-      executors.run_ray(jobs, plain, progress, finished)
+      ray_executor.run_ray(jobs, plain, progress, finished, store,
+                        config.get('ray_max_retries', 3))
   finally:
     progress.close()
   print(f'sweep done in {time.time() - start:.0f} s', flush=True)

@@ -1,5 +1,6 @@
-"""Where a sweep's jobs run: in this process, on local worker processes, or
-on Ray; and how a sweep stops on Ctrl-C or SIGTERM.
+"""Where a sweep's jobs run: in this process or on local worker processes
+(on Ray: `launch.sweep.ray_executor`); and how a sweep stops on Ctrl-C or
+SIGTERM.
 
 Every executor takes the jobs, the plain config and a `finished(job,
 record, checkpoint)` callback that the driver calls, in this process, as
@@ -20,12 +21,10 @@ import contextlib
 import multiprocessing
 import os
 import signal
-import socket
 import threading
 import time
 
 from launch.sweep import jobs as jobs_lib
-from launch.sweep import progress as progress_lib
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -83,7 +82,8 @@ class JobFailed(RuntimeError):
   before it are recorded; rerunning resumes."""
 
 
-def _result(job, get):
+def result(job, get):
+  """`get()`, with a job's exception turned into `JobFailed`."""
   try:
     return get()
   except Exception as err:  # pylint: disable=broad-except
@@ -91,9 +91,11 @@ def _result(job, get):
                     'finished jobs are kept, rerun to resume') from err
 
 
-def run_in_process(jobs, config, metrics_path, progress, finished):
+def run_in_process(jobs, config, metrics_path, progress, finished,
+                   store=None):
   """Runs the jobs one after another in this process (no start-up cost,
-  easy to debug)."""
+  easy to debug); `store`: where they write checkpoints
+  (`launch.sweep.resume`)."""
 
   class _Direct:  # The progress queue of in-process jobs.
 
@@ -102,8 +104,8 @@ def run_in_process(jobs, config, metrics_path, progress, finished):
       progress.add(episodes, successes, key)
 
   for job in jobs:
-    record, checkpoint = _result(job, lambda job=job: jobs_lib.run_job(
-        job, config, metrics_path(job), _Direct()))
+    record, checkpoint = result(job, lambda job=job: jobs_lib.run_job(
+        job, config, metrics_path(job), _Direct(), store=store))
     finished(job, record, checkpoint)
 
 
@@ -135,13 +137,15 @@ def _init_worker(queue, parent_pid):
                    name='watch-parent').start()
 
 
-def _worker_run_job(job, config, path):
+def _worker_run_job(job, config, path, store):
   # One torch thread per worker: the workers share the cores.
-  return jobs_lib.run_job(job, config, path, _WORKER_QUEUE, 1)
+  return jobs_lib.run_job(job, config, path, _WORKER_QUEUE, 1, store=store)
 
 
-def run_local(jobs, config, metrics_path, progress, finished, num_workers):
-  """Runs the jobs on `num_workers` local processes (one job in this one).
+def run_local(jobs, config, metrics_path, progress, finished, num_workers,
+              store=None):
+  """Runs the jobs on `num_workers` local processes (one job in this one),
+  writing checkpoints to `store`.
 
   On any exit but success (an interrupt, a failed job) the workers are
   killed before the pool is shut down: a worker blocked on writing its
@@ -149,7 +153,7 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers):
   """
   workers = min(num_workers, len(jobs))
   if workers == 1:
-    run_in_process(jobs, config, metrics_path, progress, finished)
+    run_in_process(jobs, config, metrics_path, progress, finished, store)
     return
   context = multiprocessing.get_context('spawn')
   # A plain queue handed to the workers when they start (no manager process,
@@ -165,7 +169,7 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers):
     signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
     try:
       futures = {pool.submit(_worker_run_job, job, config,
-                             metrics_path(job)): job for job in jobs}
+                             metrics_path(job), store): job for job in jobs}
     finally:
       signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
     pending = set(futures)
@@ -179,7 +183,7 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers):
       progress.tick()
       for future in done:
         job = futures[future]
-        record, checkpoint = _result(job, future.result)
+        record, checkpoint = result(job, future.result)
         finished(job, record, checkpoint)
   except BaseException:
     for process in set(multiprocessing.active_children()) - before:
@@ -187,110 +191,3 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers):
     pool.shutdown(wait=True, cancel_futures=True)
     raise
   pool.shutdown(wait=True)
-
-
-def _import_ray():
-  try:
-    import ray  # pylint: disable=import-outside-toplevel
-  except ImportError:
-    raise ValueError("--launcher=ray needs Ray: pip install -e '.[ray]'"
-                     ) from None
-  return ray
-
-
-RAY_TOKEN_FILE = os.path.expanduser('~/.ray/auth_token')
-
-
-def _probe(ray_address, timeout=5.0):
-  """Fails fast where nothing listens at a `host:port` address.
-
-  `ray.init` waits on an address where no cluster runs (a stopped one) for
-  minutes; a TCP connect says so at once.
-
-  Raises:
-    ValueError: one line, naming the address and what to check.
-  """
-  host, sep, port = ray_address.rpartition(':')
-  if not sep or '://' in ray_address or not port.isdigit():
-    return  # 'auto', ray:// client addresses: left to Ray.
-  try:
-    socket.create_connection((host, int(port)), timeout=timeout).close()
-  except OSError as err:
-    raise ValueError(
-        f'cannot connect to the Ray cluster at {ray_address} '
-        f'({err.strerror or err}): is it running? Start one with `ray start '
-        f'--head --port={port}`, or leave out --ray_address for a Ray of '
-        'the run\'s own.') from None
-
-
-def check_ray():
-  """Raises ValueError (one line: how to install it) where Ray is missing."""
-  _import_ray()
-
-
-def connect_ray(num_workers, ray_address=None):
-  """Starts a Ray of this run's own, or connects to a cluster.
-
-  Returns:
-    A function that undoes what this call did (shuts Ray down if it
-    started or connected it), to call when the sweep ends.
-
-  Raises:
-    ValueError: Ray missing, or the cluster not reachable (one line: what
-      to check).
-  """
-  ray = _import_ray()
-  if ray.is_initialized():
-    return lambda: None
-  if not ray_address:
-    # address='local' always starts a new local Ray: a bare ray.init() would
-    # attach to whatever cluster `ray start` last recorded on this machine,
-    # even one stopped since.
-    ray.init(address='local', num_cpus=num_workers, include_dashboard=False,
-             log_to_driver=False)
-    return ray.shutdown
-  _probe(ray_address)
-  try:
-    ray.init(address=ray_address, log_to_driver=False)
-  except Exception as err:  # pylint: disable=broad-except
-    # Ray raises ConnectionError, RuntimeError or its own errors here.
-    first = next((line for line in str(err).splitlines() if line.strip()),
-                 type(err).__name__)
-    raise ValueError(
-        f'cannot connect to the Ray cluster at {ray_address} ({first}). '
-        f'Check that `ray status --address={ray_address}` works; a cluster '
-        'with token authentication (Ray >= 2.59 enables it by default) '
-        'needs RAY_AUTH_MODE=token in the launcher\'s environment and its '
-        f'token in {RAY_TOKEN_FILE} or RAY_AUTH_TOKEN.') from None
-  return ray.shutdown
-
-
-def run_ray(jobs, config, progress, finished):
-  """Runs the jobs as Ray tasks of one CPU each (no per-update metrics; the
-  learning episodes reach the progress bar every few seconds)."""
-  ray = _import_ray()
-  from ray.util import queue as ray_queue  # pylint: disable=import-outside-toplevel
-  # The tasks' episodes come through a queue actor that takes no CPU (the
-  # tasks have them all).
-  queue = ray_queue.Queue(actor_options={'num_cpus': 0})
-  try:
-    remote = ray.remote(num_cpus=1)(jobs_lib.run_job)
-    refs = {remote.remote(job, config, None, progress_lib.Batched(queue), 1):
-            job for job in jobs}
-    pending = list(refs)
-    while pending:
-      done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
-      waiting = queue.size()
-      if waiting:
-        for key, episodes, successes in queue.get_nowait_batch(waiting):
-          progress.add(episodes, successes, key)
-      progress.tick()
-      for ref in done:
-        job = refs[ref]
-        record, checkpoint = _result(job, lambda ref=ref: ray.get(ref))
-        finished(job, record, checkpoint)
-  finally:
-    try:
-      queue.shutdown(force=True)
-    except Exception:  # pylint: disable=broad-except
-      pass  # Ray going down already takes the actor with it.

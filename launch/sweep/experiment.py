@@ -259,6 +259,12 @@ def build(config) -> Experiment:
       or not 0 <= every < float('inf')):
     raise ValueError('checkpoint_seconds must be a number of seconds >= 0 '
                      f'(0: no mid-job checkpoints), got {every!r}.')
+  checks.check_integer('ray_max_retries', c.get('ray_max_retries', 3),
+                       minimum=0)
+  if not isinstance(c.get('checkpoint_dir', ''), str):
+    raise ValueError('checkpoint_dir must be a directory or a URI (file://, '
+                     f"s3://, gs://), or '' for <workdir>/resume; got "
+                     f"{c.get('checkpoint_dir')!r}.")
   targets = tuple(_split(c.targets))
   if not targets:
     raise ValueError('targets is empty; give e.g. insert4/g,insert4/g_prime.')

@@ -9,11 +9,8 @@ written by the job itself) or redone. Runs are deterministic given their seeds, 
 machine (`launch.sweep.machine`: the record holds its CPU and versions).
 """
 
-import functools
-import importlib.metadata
 import json
 import os
-import subprocess
 import tempfile
 import time
 
@@ -25,31 +22,25 @@ import hetero_suite
 from agents import loop
 from agents.sources import SourceModel
 from launch.scoring import shipped
+from launch.scoring import names as names_lib
+from launch.sweep import code_version as code_version_lib
 from launch.sweep import machine as machine_lib
 from launch.sweep import methods as methods_lib
 from launch.sweep import resume
 from launch.sweep import tensorboard_log
 
 
-@functools.lru_cache(maxsize=1)
-def code_version():
-  """The code a run was trained with: the git commit of this checkout
-  (`+dirty` if tracked files differ from it), or the installed version."""
-  root = os.path.dirname(os.path.dirname(os.path.dirname(
-      os.path.abspath(__file__))))
-  try:
-    commit = subprocess.run(['git', '-C', root, 'rev-parse', '--short=12',
-                             'HEAD'], capture_output=True, text=True,
-                            check=True, timeout=10).stdout.strip()
-    dirty = subprocess.run(['git', '-C', root, 'diff', '--quiet', 'HEAD',
-                            '--'], capture_output=True, check=False,
-                           timeout=10).returncode != 0
-    return commit + ('+dirty' if dirty else '')
-  except (OSError, subprocess.SubprocessError):
-    try:
-      return 'hetero-suite ' + importlib.metadata.version('hetero-suite')
-    except importlib.metadata.PackageNotFoundError:
-      return 'unknown'
+def code_version(job=None, config=None):
+  """The code a run was trained with (`launch.sweep.code_version`): the
+  checkout's commit and a digest of its changes, or the installed
+  version and a digest of its files, and with a `job`, a digest of the
+  plug-in modules its method and network import."""
+  paths = []
+  if job is not None:
+    paths += names_lib.split(job.method)
+    if config is not None:
+      paths.append((config.get('ppo') or {}).get('architecture') or '')
+  return code_version_lib.code_version(code_version_lib.module_files(paths))
 
 
 def make_agent(job, config, info):
@@ -155,7 +146,8 @@ def _tensorboard_writer(job, config, metrics_path, counters, checkpointed):
                      tensorboard_log.FLUSH_SECONDS))
 
 
-def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
+def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
+            store=None):
   """Trains `job` and returns `(record, checkpoint_bytes)`.
 
   Args:
@@ -164,14 +156,16 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
     metrics_path: optional JSON-lines file; one line per update is appended
       while training (the file starts afresh where the job starts over, and
       keeps the lines up to the checkpoint where it resumes). It names the
-      workdir, where the job's mid-job checkpoints go (`resume/`, every
-      `config['checkpoint_seconds']`, `launch.sweep.resume`) and, with
-      `config['tensorboard']`, the runs' TensorBoard events (`tensorboard/`);
-      without it the job writes neither (a Ray task).
+      workdir, where, with `config['tensorboard']`, the runs' TensorBoard
+      events go (`tensorboard/`); without it the job writes none (a Ray
+      task).
     progress: optional queue; gets `(job.key, 0, 0)` as training starts
       and `(job.key, episodes, successes)` as learning episodes end.
     num_threads: optional torch intra-op threads (1 when workers share the
       cores).
+    store: where the job's mid-job checkpoints go, every
+      `config['checkpoint_seconds']` (`launch.sweep.resume`), and where it
+      resumes from; None: it writes none.
   """
   if num_threads:
     torch.set_num_threads(num_threads)
@@ -190,8 +184,8 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
   updates = {'episodes_done': [], 'selection': []}
   # Learning episodes and successes so far, for the stop message.
   tally = {'episodes': 0, 'successes': 0}
-  checkpoints = resume.Checkpoints.of(job, config, metrics_path, agent, venv,
-                                      code_version())
+  checkpoints = resume.Checkpoints.of(job, config, store, agent, venv,
+                                      code_version(job, config))
   saved = checkpoints.restore() if checkpoints else None
   resumed_from = 0
   if saved is not None:
@@ -298,7 +292,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None):
       # `pretrained_path`), by file name and SHA-256; absent for the others.
       **_pretrained_record(agent),
       'command': config.get('command'),
-      'commit': code_version(),
+      'commit': code_version(job, config),
       # What its bits depend on beyond code, config and seeds (the CPU's
       # instruction set picks the float32 kernels): a rerun elsewhere is
       # judged statistically (`launch.reproduce`).

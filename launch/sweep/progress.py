@@ -104,6 +104,7 @@ class Progress:
       self._expected[job.key] = (self._expected.get(job.key, 0)
                                  + len(job.seeds) * episodes)
     self._reported = dict.fromkeys(self._expected, 0)
+    self._started = set()  # The jobs whose start event came.
     self._initial = done_runs * episodes
     self.total = self._initial + sum(self._expected.values())
     self.done = self._initial
@@ -184,10 +185,17 @@ class Progress:
     comes after its job was done (a queue drained late) adds nothing. The
     first event starts the rate's clock (a job's first, `(key, 0, 0)`,
     comes as it starts training; a first one with episodes, from a job
-    that sent no start, falls back on the sweep's start).
+    that sent no start, falls back on the sweep's start). A job's second
+    start means that it started again (a Ray task retried after its
+    worker was lost): its episodes count afresh, from those its
+    checkpoint holds, which its next event brings.
     """
     if self._rate_start is None:
       self._rate_start = self._clock() if episodes == 0 else self._start
+    if episodes == 0 and key in self._expected:
+      if key in self._started:
+        self._uncount(key)
+      self._started.add(key)
     if key in self._expected:
       episodes = min(episodes, self._expected[key] - self._reported[key])
       self._reported[key] += episodes
@@ -202,6 +210,12 @@ class Progress:
       # would redraw it every few episodes).
       self.bar.set_postfix_str(self._postfix(), refresh=False)
       self.bar.update(episodes)
+
+  def _uncount(self, key):
+    lost, self._reported[key] = self._reported[key], 0
+    self.done -= lost
+    if self.bar is not None and lost:
+      self.bar.update(-lost)
 
   def tick(self):
     """Called now and then while the executor waits: keeps the elapsed time
