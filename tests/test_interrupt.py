@@ -3,6 +3,7 @@ seconds, one line, the shell's status, and a rerun that resumes each cut
 job from its checkpoint (its record says from which episode) with the
 numbers of an uninterrupted sweep."""
 
+import json
 import os
 import re
 import signal
@@ -93,13 +94,22 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
   last = stderr.replace('\r', '\n').strip().splitlines()[-1]
   match = re.fullmatch(rf'interrupted: (\d+) runs? kept in {workdir}, and '
                        r'([\d,]+) of [\d,]+ episodes of \d+ unfinished jobs? '
-                       'in their checkpoints; rerun the same command to '
-                       'resume', last)
+                       r'in their checkpoints(?:; lost: [\d,]+ episodes? '
+                       'since the last checkpoint)?; rerun the same command '
+                       'to resume', last)
   assert match, stderr[-500:]
   assert stderr.count('interrupted') == 1
   kept = int(match.group(1))
   assert 1 <= kept < 3
   assert len(list((workdir / 'runs').glob('*.json'))) == kept
+  # The report as the finished jobs left it, marked partial; the launch
+  # recorded with its end.
+  assert (f'**Partial: {kept} of 3 jobs of the running sweep done.**'
+          in (workdir / 'report.md').read_text())
+  launches = [json.loads(line) for line in
+              (workdir / 'sweeps.jsonl').read_text().splitlines()]
+  assert [(s['end'], s['jobs']) for s in launches] == [('interrupted', 3)]
+  assert not (workdir / 'launch.json').exists()
   # No half-written file: every file in runs/ and checkpoints/ is whole.
   assert not list(workdir.glob('**/.tmp-*'))
 

@@ -231,6 +231,18 @@ def test_longest_jobs_start_first():
       ('insert4/g', 'ppo', 5)]
 
 
+def test_ppo_on_each_network_runs_first_then_the_longest():
+  config = _tiny(methods='apgt_a0.5,ptf,ppo_smp,ppo,apgt_a0.5@smp',
+                 targets='reacher3/g,insert4/g')
+  order = [(j.target, j.method) for j in
+           experiment.build(config).pending_jobs(set())]
+  ppo = [m for _, m in order[:4]]
+  assert sorted(ppo) == ['ppo', 'ppo', 'ppo_smp', 'ppo_smp'], order
+  rest = experiment.build(config).pending_jobs(set())[4:]
+  assert [j.estimated_cost for j in rest] == sorted(
+      (j.estimated_cost for j in rest), reverse=True)
+
+
 def test_evaluate_cli(tmp_path):
   workdir = str(tmp_path / 'wd')
   sweep.run(_tiny(methods='ppo,apgt_a0.5'), workdir)

@@ -131,6 +131,23 @@ def test_a_job_that_starts_again_counts_afresh_from_its_checkpoint():
     assert progress.done == 250
 
 
+def test_the_heartbeat_comes_every_few_seconds_and_the_running_jobs_are_known():
+  clock = Clock()
+  beats = []
+  progress = progress_lib.Progress(
+      JOBS, 100, file=io.StringIO(), plain=True, clock=clock,
+      heartbeat=lambda: beats.append(clock.now), heartbeat_seconds=10.0)
+  _start(progress)
+  for _ in range(30):
+    clock.now += 1
+    progress.add(1, 0, 'a')
+    progress.tick()
+  assert beats == [1000.0, 1010.0, 1020.0, 1030.0]
+  assert progress.in_progress() == {'a': 30, 'b': 0}
+  progress.job_done(JOBS[0], 'finished a in 30 s')
+  assert progress.in_progress() == {'b': 0}
+
+
 def test_finished_lines_go_to_stdout_and_the_plain_lines_to_the_file(capsys):
   clock = Clock()
   out = io.StringIO()

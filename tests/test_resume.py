@@ -132,6 +132,15 @@ def test_a_sigkilled_sweep_resumes_to_the_uninterruptednumbers(tmp_path):
       job: s['episodes_done'] for job, s in on_disk.items()}
   assert len(numbers(whole)) == len(METHODS)
   assert numbers(killed) == numbers(whole)
+  # Both launches recorded, the killed one inferred at the rerun's start,
+  # and summed in the report.
+  launches = [json.loads(line) for line in
+              (killed / 'sweeps.jsonl').read_text().splitlines()]
+  assert [(s['end'], s['jobs']) for s in launches] == [
+      ('killed', len(METHODS)), ('done', len(METHODS))]
+  assert launches[0]['seconds'] > 0
+  assert '- launches, summed: 2 (1 done, 1 killed) in ' in (
+      killed / 'report.md').read_text()
   # The per-update metrics too, line for line (those of the updates after
   # the checkpoint were dropped and made again).
   for path in (whole / 'metrics').glob('*.jsonl'):
@@ -169,8 +178,9 @@ def test_ctrl_c_says_what_the_checkpoints_keep_and_who_restarts(tmp_path):
   match = re.fullmatch(
       rf'interrupted: 0 runs kept in {workdir}, and ([\d,]+) of 300 episodes '
       r'of 1 unfinished job in their checkpoints \(resume_plugins:NoPair: no '
-      r'train_state, so its unfinished jobs restart\); rerun the same '
-      'command to resume', last)
+      r'train_state, so its unfinished jobs restart\)(?:; lost: [\d,]+ '
+      r'episodes? since the last checkpoint)?; rerun the same command to '
+      'resume', last)
   assert match, last
   assert 0 < int(match.group(1).replace(',', '')) < 300
   # Only PPO's job has a checkpoint: the plug-in without the pair writes
@@ -359,6 +369,29 @@ def test_read_refuses_a_pt_of_another_config_without_its_json(tmp_path):
   (tmp_path / 'resume' / f'{job.key}.json').unlink()
   with pytest.raises(ValueError, match='written under another config'):
     resume.read(_store(tmp_path), job, config, 'abc')
+
+
+def test_a_stop_says_how_many_episodes_since_the_checkpoints_are_lost(
+    tmp_path):
+  import io  # pylint: disable=import-outside-toplevel
+  import types  # pylint: disable=import-outside-toplevel
+  from launch.sweep import driver  # pylint: disable=import-outside-toplevel
+  from launch.sweep import progress as progress_lib  # pylint: disable=import-outside-toplevel
+  job, config = _job_and_config()
+  _checkpoint(tmp_path, job, config, 'abc', 60)  # Of job's 80 so far,
+  other = types.SimpleNamespace(key='reacher3_g__ptf__s0-1', seeds=(0, 1))
+  progress = progress_lib.Progress([job, other], 150, file=io.StringIO(),
+                                   plain=True)
+  for key, episodes in ((job.key, 0), (job.key, 80), (other.key, 0),
+                        (other.key, 30)):  # and 30 of a job without one.
+    progress.add(episodes, 0, key)
+  message = driver._stop_message(  # pylint: disable=protected-access
+      types.SimpleNamespace(targets=('reacher3/g',)), str(tmp_path), [],
+      _store(tmp_path), progress)
+  assert message == (
+      f'0 runs kept in {tmp_path}, and 60 of 300 episodes of 1 unfinished job '
+      'in their checkpoints; lost: 50 episodes since the last checkpoint; '
+      'rerun the same command to resume')
 
 
 def test_a_stop_between_the_two_files_leaves_a_summary_of_the_pt(

@@ -108,9 +108,18 @@ def provenance_markdown(results, sweeps):
   job_seconds = sum(r.get('wall_seconds', 0.0) for r in results)
   lines.append(f'- training time of the jobs, summed: {job_seconds:,.0f} s')
   for sw in sweeps:
+    # Lines written before launches recorded their end were of finished
+    # ones.
     lines.append(f'- launch of {sw["started"]}: {sw["jobs"]} jobs '
                  f'({sw["runs"]} runs) in {sw["seconds"]:,.0f} s wall, '
-                 f'{sw["launcher"]} launcher, code {sw["commit"]}')
+                 f'{sw["launcher"]} launcher, code {sw["commit"]}, '
+                 f'{sw.get("end", "done")}')
+  if len(sweeps) > 1:
+    ends = collections.Counter(sw.get('end', 'done') for sw in sweeps)
+    lines.append(
+        f'- launches, summed: {len(sweeps)} '
+        f'({", ".join(f"{n} {e}" for e, n in sorted(ends.items()))}) in '
+        f'{sum(sw["seconds"] for sw in sweeps):,.0f} s wall')
   return '\n'.join(lines) + '\n\n'
 
 
@@ -129,7 +138,7 @@ def _verdicts(results, labels, phase, own_input):
 
 
 def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
-                 threshold=None):
+                 threshold=None, partial=None):
   """Writes the report of one input, or the comparison of several.
 
   Beside the phases, each method's transfer metrics per target and its
@@ -139,7 +148,9 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
   One input: report.md, report.json, curves.png (and selection.png). Several:
   comparison.md, comparison.json, comparison_curves.png (and
   comparison_selection.png), with the verdicts of the first input's methods
-  against the others'.
+  against the others'. `partial`: a line saying that the sweep still runs
+  (the driver's report as each job ends), shown at the top and kept in
+  report.json; no figures are drawn then.
 
   Returns:
     The path of the markdown file.
@@ -171,6 +182,12 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
   stem = 'comparison' if compare_ else 'report'
   data = {'experiment': experiment, 'results': results}
   text = markdown(experiment, results)
+  if partial:
+    data['partial'] = partial
+    head, _, rest = text.partition('\n')
+    text = (f'{head}\n\n> **Partial: {partial}.** The verdicts are those '
+            'of the jobs done so far; the sweep rewrites this report as '
+            f'each job ends, and in full at its end.\n{rest}')
   table = report_metrics.target_metrics(results, experiments[0], threshold)
   data['metric_verdicts'] = report_metrics.metric_verdicts(results, table)
   text += '\n'.join(report_metrics.markdown(table, data['metric_verdicts'])
@@ -200,11 +217,11 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
   with atomic.atomic_open(os.path.join(out_dir, stem + '.json'), 'w') as f:
     json.dump(data, f, indent=1)
   prefix = 'comparison_' if compare_ else ''
-  if curves:
+  if curves and not partial:
     plots.plot_curves(curves, os.path.join(out_dir, prefix + 'curves.png'))
     text += (f'\n![success curves]({prefix}curves.png)\n'
              f'\n![reward curves]({prefix}curves_reward.png)\n')
-  if selection:
+  if selection and not partial:
     selection_plot.plot_selection(selection,
                          os.path.join(out_dir, prefix + 'selection.png'))
     text += f'\n![source selection]({prefix}selection.png)\n'

@@ -91,17 +91,32 @@ def run(config, workdir=None, launcher='local', ray_address=None,
   store = resume.store_of(workdir, plain)
   plain['source_sha256'] = experiment.source_sha256()
   plain['command'] = command or default_command()
+  # The sweep's progress, once its jobs start: what a stop loses.
+  running = {}
   with executors.interrupts_raise():
     try:
-      return _run(experiment, workdir, plain, launcher, ray_address, store)
+      return _run(experiment, workdir, plain, launcher, ray_address, store,
+                  running)
     except Interrupted as err:
-      err.message = _stop_message(experiment, workdir, restarting, store)
+      err.message = _stop_message(experiment, workdir, restarting, store,
+                                  running.get('progress'))
       raise
 
 
-def _stop_message(experiment, workdir, restarting, store):
+def _lost(store, progress):
+  """The learning episodes the running jobs did since their checkpoints
+  (all of them for a job without one): those a stop loses."""
+  lost = 0
+  for key, episodes in (progress.in_progress() if progress else {}).items():
+    found = resume.summary(store, key)
+    lost += max(episodes - (found['episodes_done'] if found else 0), 0)
+  return lost
+
+
+def _stop_message(experiment, workdir, restarting, store, progress=None):
   """What a stop kept: the finished runs, the unfinished jobs' episodes
-  up to their checkpoints, and which methods' jobs restart whole."""
+  up to their checkpoints, which methods' jobs restart whole, and the
+  episodes done since the checkpoints, which are lost."""
   kept = sum(1 for run in workdir_lib.completed_runs(workdir)
              if run[0] in experiment.targets)
   out = f'{kept} run{"" if kept == 1 else "s"} kept in {workdir}'
@@ -113,10 +128,13 @@ def _stop_message(experiment, workdir, restarting, store):
     out += (f' ({", ".join(restarting)}: no train_state, so '
             f'{"its" if len(restarting) == 1 else "their"} unfinished jobs '
             'restart)')
+  lost = _lost(store, progress)
+  if lost:
+    out += f'; lost: {_plural(lost, "episode")} since the last checkpoint'
   return out + '; rerun the same command to resume'
 
 
-def _run(experiment, workdir, plain, launcher, ray_address, store):
+def _run(experiment, workdir, plain, launcher, ray_address, store, running):
   config = experiment.config
   # Ray is connected to before the workdir is touched: a cluster that
   # cannot be reached leaves nothing behind.
@@ -126,7 +144,7 @@ def _run(experiment, workdir, plain, launcher, ray_address, store):
     workdir_lib.create(workdir)
     with workdir_lib.Lock(workdir):
       workdir_lib.prepare(workdir, plain)
-      _train(experiment, workdir, plain, launcher, store)
+      _train(experiment, workdir, plain, launcher, store, running)
       out = export.export_dir(config, workdir)
       if out is not None:
         export.export_sources(workdir, experiment, out, plain['command'])
@@ -156,9 +174,27 @@ def _first_line(store, jobs, done, config):
   return out + f', {_plural(done, "run")} already done'
 
 
-def _train(experiment, workdir, plain, launcher, store):
+def _partial_report(workdir, partial):
+  """Rewrites the report of the jobs done so far; a report that cannot be
+  written yet (a line says why) never stops the sweep."""
+  try:
+    report_lib.write_report([workdir], workdir, partial=partial)
+  except Exception as err:  # pylint: disable=broad-except
+    first = (str(err).strip().splitlines() or [type(err).__name__])[0]
+    print(f'partial report not written ({first}); the sweep goes on',
+          flush=True)
+
+
+def _train(experiment, workdir, plain, launcher, store, running):
   """Trains every run the workdir does not hold yet, the jobs writing
-  their checkpoints to `store`."""
+  their checkpoints to `store`; `running['progress']` is the sweep's
+  progress once they start.
+
+  As each job but the last ends, `report.md` is rewritten with every
+  verdict the finished jobs give (marked partial: PPO runs first, so
+  its verdicts come early); the sweep's end writes the whole report.
+  The launch is recorded in `sweeps.jsonl` however it ends.
+  """
   config = experiment.config
   jobs = experiment.pending_jobs(workdir_lib.completed_runs(workdir))
   done = len(experiment.seeds) * len(experiment.targets) * len(
@@ -174,15 +210,27 @@ def _train(experiment, workdir, plain, launcher, store):
         f'workdir {workdir}', flush=True)
   if not jobs:
     return
+  workdir_lib.begin_launch(workdir, jobs, launcher, plain.get('command'),
+                           jobs_lib.code_version())
   start = time.time()
-  progress = progress_lib.Progress(jobs, config.episodes, done_runs=done)
+  progress = progress_lib.Progress(
+      jobs, config.episodes, done_runs=done,
+      heartbeat=lambda: workdir_lib.heartbeat(workdir),
+      heartbeat_seconds=workdir_lib.HEARTBEAT_SECONDS)
+  running['progress'] = progress
+  ended = []
 
   def finished(job, record, checkpoint):
     workdir_lib.write_result(workdir, job, record, checkpoint)
     resume.remove(store, job)  # The result holds it all now.
+    ended.append(job)
     progress.job_done(job, f'finished {job.key} in '
                       f'{record["wall_seconds"]:.0f} s')
+    if len(ended) < len(jobs):
+      _partial_report(workdir, f'{len(ended)} of {len(jobs)} jobs of the '
+                      'running sweep done')
 
+  end = 'failed'
   try:
     if launcher == 'local':
       executors.run_local(
@@ -191,8 +239,11 @@ def _train(experiment, workdir, plain, launcher, store):
     else:
       ray_executor.run_ray(jobs, plain, progress, finished, store,
                         config.get('ray_max_retries', 3))
+    end = 'done'
+  except Interrupted:
+    end = 'interrupted'
+    raise
   finally:
     progress.close()
+    workdir_lib.end_launch(workdir, end)
   print(f'sweep done in {time.time() - start:.0f} s', flush=True)
-  workdir_lib.log_launch(workdir, start, jobs, launcher, plain.get('command'),
-                         jobs_lib.code_version())

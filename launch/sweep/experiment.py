@@ -113,7 +113,8 @@ class Experiment:
                tuple((s, self.source_path(s)) for s in self.sources))
 
   def pending_jobs(self, done) -> Tuple[Job, ...]:
-    """The jobs that train every run not in `done`, longest first.
+    """The jobs that train every run not in `done`: the reference (PPO on
+    each network of the sweep) first, then the rest longest first.
 
     With `seeds_per_job` 0, a (target, method) pair's pending seeds are
     one job, however few the pairs: runs batched together agree with runs
@@ -122,7 +123,9 @@ class Experiment:
     the sweep that made the reference did and matches it bit for bit on
     the same machine. A sweep of fewer pairs than workers leaves workers
     idle; `--config.seeds_per_job` splits the pairs. Longest first (LPT scheduling): a long job started last would leave the
-    other workers idle at the end of the sweep.
+    other workers idle at the end of the sweep. PPO first: every verdict
+    needs it, and the sweep's partial reports give them as soon as it has
+    ended on a target (`launch.sweep.driver`), long before the sweep does.
 
     Args:
       done: {(target, method, seed)} of the runs already recorded.
@@ -135,7 +138,10 @@ class Experiment:
       seeds = [s for s in self.seeds if (target, method, s) not in done]
       out.extend(self.job(target, method, seeds[i:i + per_job])
                  for i in range(0, len(seeds), per_job))
-    return tuple(sorted(out, key=lambda j: j.estimated_cost, reverse=True))
+    def reference(job):
+      return methods_lib.parse(job.method).agent == 'ppo'
+    return tuple(sorted(out, key=lambda j: (not reference(j),
+                                            -j.estimated_cost)))
 
   def source_sha256(self) -> Dict[str, str]:
     """{source id: SHA-256 of its checkpoint}, if any method uses sources."""

@@ -80,7 +80,8 @@ class Progress:
   """
 
   def __init__(self, jobs, episodes, done_runs=0, file=None, plain=None,
-               clock=time.monotonic, interval=PLAIN_INTERVAL):
+               clock=time.monotonic, interval=PLAIN_INTERVAL, heartbeat=None,
+               heartbeat_seconds=10.0):
     """Shows the start of the progress of `jobs`.
 
     Args:
@@ -94,6 +95,8 @@ class Progress:
       clock: seconds, for the rate and the plain lines' times (tests pass a
         fake one).
       interval: seconds between plain lines.
+      heartbeat: optional; called at most every `heartbeat_seconds` while
+        the jobs run (the driver marks its launch alive with it).
     """
     self._file = sys.stderr if file is None else file
     self._plain = not _is_terminal(self._file) if plain is None else plain
@@ -104,7 +107,10 @@ class Progress:
       self._expected[job.key] = (self._expected.get(job.key, 0)
                                  + len(job.seeds) * episodes)
     self._reported = dict.fromkeys(self._expected, 0)
-    self._started = set()  # The jobs whose start event came.
+    self._started = set()  # The jobs whose start event came,
+    self._finished = set()  # and those done.
+    self._heartbeat, self._beat_every = heartbeat, heartbeat_seconds
+    self._last_beat = None
     self._initial = done_runs * episodes
     self.total = self._initial + sum(self._expected.values())
     self.done = self._initial
@@ -192,6 +198,7 @@ class Progress:
     """
     if self._rate_start is None:
       self._rate_start = self._clock() if episodes == 0 else self._start
+    self._beat()
     if episodes == 0 and key in self._expected:
       if key in self._started:
         self._uncount(key)
@@ -211,6 +218,18 @@ class Progress:
       self.bar.set_postfix_str(self._postfix(), refresh=False)
       self.bar.update(episodes)
 
+  def _beat(self):
+    now = self._clock()
+    if self._heartbeat is not None and (
+        self._last_beat is None or now - self._last_beat >= self._beat_every):
+      self._last_beat = now
+      self._heartbeat()
+
+  def in_progress(self):
+    """{job key: its episodes counted so far} of the jobs started and not
+    done (those a stop cuts short)."""
+    return {k: self._reported[k] for k in self._started - self._finished}
+
   def _uncount(self, key):
     lost, self._reported[key] = self._reported[key], 0
     self.done -= lost
@@ -224,6 +243,7 @@ class Progress:
     if now - self._last_tick < _TICK_INTERVAL:
       return
     self._last_tick = now
+    self._beat()
     if self._plain:
       self._maybe_write_line()
     else:
@@ -234,6 +254,7 @@ class Progress:
     bring yet) and prints `message` to stdout (above the bar)."""
     if self._rate_start is None:  # No event came: the sweep's start.
       self._rate_start = self._start
+    self._finished.add(job.key)
     missing = self._expected.get(job.key, 0) - self._reported.get(job.key, 0)
     if missing > 0:
       self._reported[job.key] += missing

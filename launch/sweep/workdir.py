@@ -10,7 +10,11 @@ Layout:
                               episodes (written atomically on completion)
     checkpoints/<job>.pt      the job's final models
     metrics/<job>.jsonl       per-update metrics, appended while training
-    sweeps.jsonl              one line per launch that trained anything
+    sweeps.jsonl              one line per launch that trained anything,
+                              with its wall time and its end (`done`,
+                              `interrupted`, `failed`, `killed`)
+    launch.json               the launch training now (gone when it ends;
+                              one the next start finds was killed)
     report.md, report.json, curves.png, curves_reward.png, selection.png
                                                       (launch.report)
 
@@ -194,13 +198,67 @@ def write_result(workdir, job, record, checkpoint):
     json.dump(record, f)
 
 
-def log_launch(workdir, start, jobs, launcher, command, commit):
-  """Appends one line to `sweeps.jsonl`: the wall time of a launch that
-  trained `jobs` (their own times are in their records), for the report."""
-  line = {'started': time.strftime('%Y-%m-%dT%H:%M:%S',
-                                   time.localtime(start)),
-          'seconds': round(time.time() - start, 1), 'jobs': len(jobs),
-          'runs': sum(len(j.seeds) for j in jobs),
-          'launcher': launcher, 'command': command, 'commit': commit}
+LAUNCH = 'launch.json'
+# Seconds between the running launch's heartbeats (`launch.json`'s mtime):
+# how precisely a killed launch's wall time is known.
+HEARTBEAT_SECONDS = 10.0
+
+
+def begin_launch(workdir, jobs, launcher, command, commit):
+  """Records the launch that starts training `jobs` (`launch.json`),
+  after logging one a SIGKILL left behind (`log_killed`)."""
+  log_killed(workdir)
+  start = time.time()
+  record = {'started': time.strftime('%Y-%m-%dT%H:%M:%S',
+                                     time.localtime(start)),
+            'start_time': start, 'jobs': len(jobs),
+            'runs': sum(len(j.seeds) for j in jobs), 'launcher': launcher,
+            'command': command, 'commit': commit}
+  with atomic.atomic_open(os.path.join(workdir, LAUNCH), 'w') as f:
+    json.dump(record, f)
+
+
+def heartbeat(workdir):
+  """Marks the running launch alive now (its record's mtime)."""
+  try:
+    os.utime(os.path.join(workdir, LAUNCH))
+  except FileNotFoundError:
+    pass
+
+
+def _log(workdir, record, seconds, end):
+  line = {k: v for k, v in record.items() if k != 'start_time'}
+  line.update(seconds=round(max(seconds, 0.0), 1), end=end)
   with open(os.path.join(workdir, 'sweeps.jsonl'), 'a') as f:
     f.write(json.dumps(line) + '\n')
+  os.remove(os.path.join(workdir, LAUNCH))
+
+
+def _read_launch(workdir):
+  try:
+    with open(os.path.join(workdir, LAUNCH)) as f:
+      return json.load(f)
+  except (OSError, ValueError):
+    return None
+
+
+def end_launch(workdir, end):
+  """Appends the running launch's line to `sweeps.jsonl`: its wall time
+  and its `end` ('done', 'interrupted' or 'failed')."""
+  record = _read_launch(workdir)
+  if record is not None:
+    _log(workdir, record, time.time() - record['start_time'], end)
+
+
+def log_killed(workdir):
+  """Logs a launch that a SIGKILL (an out-of-memory kill, a lost machine)
+  ended: a `launch.json` found at a start, whose holder of the lock is
+  gone. Its wall time runs to its last heartbeat."""
+  path = os.path.join(workdir, LAUNCH)
+  record = _read_launch(workdir)
+  if record is None:
+    if os.path.exists(path):
+      os.remove(path)  # Unreadable: nothing to log.
+    return
+  _log(workdir, record, os.path.getmtime(path) - record['start_time'],
+       'killed')
