@@ -91,6 +91,10 @@ def get_config(protocol=protocols.DEFAULT):
   # Needs the extra: pip install -e '.[tensorboard]'. It changes no number:
   # a workdir made with it resumes without it, and vice versa.
   config.tensorboard = False
+  # At the sweep's end, a GIF of each method's median run on each target,
+  # beside PPO's of the same seed (python -m launch.watch), linked from the
+  # report. It changes no number.
+  config.watch = False
   # Mid-job checkpoints: a running job writes its whole state (agent, envs,
   # loop, records so far) to checkpoint_dir at an update boundary about
   # this often, so a stop (Ctrl-C, SIGTERM, SIGKILL, a lost Ray worker)

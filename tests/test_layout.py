@@ -11,7 +11,8 @@ import sys
 from tests.test_launch import ROOT
 
 COMMANDS = {'run', 'report', 'leaderboard', 'claims', 'reproduce', 'pretrain',
-            'input_rules', 'sources_quality', 'calibrate', 'evaluate'}
+            'input_rules', 'sources_quality', 'calibrate', 'evaluate',
+            'watch'}
 MAX_LINES = 330
 
 

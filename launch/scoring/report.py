@@ -3,6 +3,7 @@
 verdicts against PPO, provenance and plots."""
 
 import collections
+import glob
 import json
 import os
 
@@ -123,6 +124,19 @@ def provenance_markdown(results, sweeps):
   return '\n'.join(lines) + '\n\n'
 
 
+def _watch_markdown(workdir, out_dir):
+  """`## Watch`: links to the GIFs `launch.watch` made in the workdir."""
+  gifs = sorted(glob.glob(os.path.join(workdir, 'watch', '*.gif')))
+  if not gifs:
+    return ''
+  lines = ['## Watch', '', 'Each run\'s deterministic policy beside PPO\'s '
+           'of the same seed (`python -m launch.watch`):', '']
+  for gif in gifs:
+    name = os.path.basename(gif)[:-len('.gif')].replace('__', ' ')
+    lines.append(f'- [{name}]({os.path.relpath(gif, out_dir)})')
+  return '\n'.join(lines) + '\n\n'
+
+
 def _verdicts(results, labels, phase, own_input):
   try:
     return compare.verdicts(results, labels[0], set(labels[1:]), phase)
@@ -213,6 +227,7 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
       with open(config_path) as f:
         data['config'] = json.load(f)
     text += provenance_markdown(results, data['sweeps'])
+    text += _watch_markdown(paths[0], out_dir)
   os.makedirs(out_dir, exist_ok=True)
   with atomic.atomic_open(os.path.join(out_dir, stem + '.json'), 'w') as f:
     json.dump(data, f, indent=1)

@@ -148,6 +148,8 @@ def _run(experiment, workdir, plain, launcher, ray_address, store, running):
       out = export.export_dir(config, workdir)
       if out is not None:
         export.export_sources(workdir, experiment, out, plain['command'])
+      if config.get('watch'):
+        _watch(experiment, workdir)
       return report_lib.write_report([workdir], workdir)
   finally:
     disconnect()
@@ -172,6 +174,20 @@ def _first_line(store, jobs, done, config):
   if resumed:
     out += f': {resumed} resumed ({_plural(episodes, "episode")} kept)'
   return out + f', {_plural(done, "run")} already done'
+
+
+def _watch(experiment, workdir):
+  """A GIF of each method's median run on each target, beside PPO's
+  (`launch.watch`; PPO's own where it is the sweep's only method)."""
+  from launch.sweep import watching as watch  # pylint: disable=import-outside-toplevel
+  names = [m.name for m in experiment.methods]
+  shown = [m for m in names if m not in watch.ppo_names(names)] or names
+  for target in experiment.targets:
+    for method in shown:
+      try:
+        print(f'watch: {watch.watch(workdir, target, method)}', flush=True)
+      except ValueError as err:  # The runs and the report stand without.
+        print(f'watch: none for {method} on {target} ({err})', flush=True)
 
 
 def _partial_report(workdir, partial):

@@ -267,6 +267,8 @@ def build(config) -> Experiment:
                      f'(0: no mid-job checkpoints), got {every!r}.')
   checks.check_integer('ray_max_retries', c.get('ray_max_retries', 3),
                        minimum=0)
+  if not isinstance(c.get('watch', False), bool):
+    raise ValueError(f"watch must be True or False, got {c.get('watch')!r}.")
   if not isinstance(c.get('checkpoint_dir', ''), str):
     raise ValueError('checkpoint_dir must be a directory or a URI (file://, '
                      f"s3://, gs://), or '' for <workdir>/resume; got "
