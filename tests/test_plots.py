@@ -90,6 +90,30 @@ def test_selection_shares_are_drawn_on_zero_to_one(tmp_path):
   assert (tmp_path / 'selection.png').exists()
 
 
+def test_equal_shares_are_dashed_in_turn_and_the_title_names_the_methods():
+  equal = np.full((50, 4), 0.25)
+  apart = np.tile([0.7, 0.1, 0.1, 0.1], (50, 1)) + np.linspace(
+      0, 0.05, 4)[None]
+  selection = {('reacher3/g', 'ptf'): (['G1', 'G2', 'G3', 'G4'], equal),
+               ('reacher3/g', 'mine:Pick'): (['G1', 'G2', 'G3', 'G4'], apart)}
+  fig = selection_plot.selection_figure(selection)
+  assert fig._suptitle.get_text() == (  # pylint: disable=protected-access
+      "Each source's share of the selections (PTF's option choices, "
+      "mine:Pick's choices)")
+  by_panel = [ax.get_lines() for ax in fig.axes if ax.get_lines()]
+  styles = [{line.get_linestyle() for line in lines} for lines in by_panel]
+  # The panel of equal shares is dashed, each curve at its own offset (so
+  # every colour shows); the one whose curves lie apart is solid.
+  assert {'-'} in styles and any(s != {'-'} for s in styles)
+  dashed = next(lines for lines in by_panel
+                if lines[0].get_linestyle() != '-')
+  offsets = {line._dash_pattern[0] for line in dashed}  # pylint: disable=protected-access
+  assert len(offsets) == 4
+  plots.pyplot().close(fig)
+  assert not selection_plot.overlapping(apart.T)
+  assert selection_plot.overlapping(equal.T)
+
+
 def test_the_task_picture_draws_the_suites_own_goals(tmp_path):
   # The README's picture: the goal map from the suite's constants, beside
   # the frames given (stand-ins here: rendering has its own tests).

@@ -59,9 +59,10 @@ def test_eta_from_the_first_episodes_before_any_job_finishes():
   # 20 episodes in the 10 s since the jobs started: 2 a second, 380 left,
   # 190 s.
   assert progress.eta() == pytest.approx(190.0)
-  assert progress.success() == pytest.approx(0.25)
+  # Each running job's own success, in the order they started.
+  assert progress.success() == pytest.approx([0.2, 0.3])
   assert progress.line() == (
-      'episodes:   5% 20/400 ep [00:50, success 0.25, eta 03:10]')
+      'episodes:   5% 20/400 ep [00:50, success 0.20 / 0.30, eta 03:10]')
 
 
 def test_eta_from_the_rate_across_running_jobs():
@@ -188,6 +189,23 @@ def test_a_file_gets_a_few_lines_not_a_redraw_per_event(capsys):
   # The ETA as soon as it is known (SETTLE s in), not a minute later.
   assert ' ep [00:10, success 0.25, eta 0' in lines[1], text
   assert lines[-1].startswith('episodes: ')
+
+
+def test_the_live_success_is_each_running_jobs_own_and_does_not_jump():
+  clock = Clock()
+  progress = _progress(clock)
+  progress.add(0, 0, 'a')
+  for _ in range(10):
+    progress.add(10, 8, 'a')  # Job a learnt: 0.8.
+  assert progress.success() == pytest.approx([0.8])
+  progress.add(0, 0, 'b')
+  progress.add(10, 0, 'b')  # A fresh job at 0 leaves a's figure as it is.
+  assert progress.success() == pytest.approx([0.8, 0.0])
+  assert 'success 0.80 / 0.00' in progress.line()
+  progress.job_done(JOBS[0], 'finished a in 10 s')
+  progress.job_done(JOBS[1], 'finished b in 10 s')
+  # None running: the last finished job's.
+  assert progress.success() == pytest.approx([0.0])
 
 
 def test_a_terminal_gets_the_bar_and_a_file_plain_lines():

@@ -18,6 +18,39 @@ def smooth(x, window):
                              padded)
 
 
+def overlapping(shares, tolerance=0.01, share_of_points=0.25):
+  """Whether two of the curves [S, E] lie on each other (within
+  `tolerance`) above 0 over at least `share_of_points` of the episodes:
+  drawn plainly, the last one drawn would hide the others there (PTF's
+  equal shares). Curves that meet at 0, the sources not chosen, are read
+  as such without their colours."""
+  shares = np.asarray(shares, dtype=float)
+  for i in range(len(shares)):
+    for j in range(i + 1, len(shares)):
+      close = (np.abs(shares[i] - shares[j]) <= tolerance) & (
+          shares[i] > 0.05)
+      if np.mean(close) >= share_of_points:
+        return True
+  return False
+
+
+# Dash length (points) of the curves of a panel where they overlap.
+_DASH = 3.0
+
+
+def title(methods):
+  """The figure's title, from the methods it plots: what a share counts."""
+  counts = []
+  for method in methods:
+    base = plots.base_label(method)
+    what = ("PTF's option choices" if base == 'ptf' else
+            "APGT's updates" if base.startswith('apgt') else
+            f"{base}'s choices")
+    if what not in counts:
+      counts.append(what)
+  return f"Each source's share of the selections ({', '.join(counts)})"
+
+
 def selection_figure(selection):
   """The figure of `plot_selection`."""
   targets = sorted({t for t, _ in selection})
@@ -36,8 +69,13 @@ def selection_figure(selection):
     x = np.arange(1, shares.shape[1] + 1)
     lengths.add(len(x))
     ax = grid.ax(target, method)
-    for src, share in zip(names, shares, strict=True):
-      ax.plot(x, share, color=colour[src], clip_on=False,
+    # Where curves lie on each other (PTF's equal shares), each is dashed
+    # in turn, so that every colour shows along the shared line.
+    dashed = overlapping(shares)
+    for k, (src, share) in enumerate(zip(names, shares, strict=True)):
+      style = ((k * _DASH, (_DASH, _DASH * (len(names) - 1)))
+               if dashed and len(names) > 1 else '-')
+      ax.plot(x, share, color=colour[src], clip_on=False, linestyle=style,
               linewidth=2.4 if src in right else 1.0,
               zorder=3 if src in right else 2)
     ax.set_ylim(0, 1)
@@ -48,9 +86,7 @@ def selection_figure(selection):
   grid.finish(lambda m: (m + (' (options)' if plots.base_label(m) == 'ptf' else ''),
                          plots.method_color(m)), all_x=len(lengths) > 1)
   fig = grid.fig
-  fig.suptitle('Each source\'s share of the selections (APGT\'s updates, '
-               'PTF\'s option choices)', fontsize=9,
-               x=0.01, ha='left')
+  fig.suptitle(title(methods), fontsize=9, x=0.01, ha='left')
   from matplotlib.lines import Line2D  # pylint: disable=import-outside-toplevel
   handles = [Line2D([], [], color=colour[s], linewidth=1.5) for s in sources]
   handles.append(Line2D([], [], color='0.3', linewidth=2.4))

@@ -11,7 +11,10 @@ would weigh on the first minutes' rate as if it were training): with
 several workers that rate already holds the parallelism, and it is known
 `SETTLE` seconds after the first job's start, long before a job finishes.
 Runs a resumed workdir already holds count in the bar but not in the rate
-(they were not made now).
+(they were not made now). The live success is each running job's own, over
+its last episode events (`success 0.53 / 0.41`, in the order the jobs
+started), or, between jobs, the last finished job's: a blend of jobs
+would jump whenever a fresh job starts at 0.
 
 The rate is a rough one early on (the first episodes run to the time limit
 and later ones end at the goal, so it over-estimates at first) and turns
@@ -107,6 +110,7 @@ class Progress:
       self._expected[job.key] = (self._expected.get(job.key, 0)
                                  + len(job.seeds) * episodes)
     self._reported = dict.fromkeys(self._expected, 0)
+    self._order = []  # The jobs with episodes, in the order they started.
     self._started = set()  # The jobs whose start event came,
     self._finished = set()  # and those done.
     self._heartbeat, self._beat_every = heartbeat, heartbeat_seconds
@@ -114,7 +118,10 @@ class Progress:
     self._initial = done_runs * episodes
     self.total = self._initial + sum(self._expected.values())
     self.done = self._initial
-    self._recent = []
+    # Each job's last episode events, for its live success: one figure per
+    # job (a blend of jobs jumps whenever one starts).
+    self._recent = {}
+    self._last_done = None  # The job that finished last.
     self._start = clock()
     self._rate_start = None  # When the first job started training.
     self._last_line = None  # When the last plain line was written,
@@ -146,16 +153,26 @@ class Progress:
     return eta_seconds(elapsed, self.done - self._initial,
                        self.total - self._initial)
 
-  def success(self):
-    """The success rate of the last episodes; None before any ended."""
-    n = sum(e for e, _ in self._recent)
-    return sum(s for _, s in self._recent) / n if n else None
+  def success(self, key=None):
+    """Job `key`'s success rate over its last episodes; None before any
+    of them ended. Without `key`: the rates of the running jobs that have
+    one, in the order they started (or, with none running, the rate of
+    the job that finished last), as a list."""
+    if key is not None:
+      recent = self._recent.get(key, ())
+      n = sum(e for e, _ in recent)
+      return sum(s for _, s in recent) / n if n else None
+    keys = [k for k in self._order if k not in self._finished]
+    rates = [r for r in map(self.success, keys) if r is not None]
+    if not rates and self._last_done is not None:
+      rates = [r for r in [self.success(self._last_done)] if r is not None]
+    return rates
 
   def _postfix(self):
     parts = []
-    success = self.success()
-    if success is not None:
-      parts.append(f'success {success:.2f}')
+    rates = self.success()
+    if rates:
+      parts.append('success ' + ' / '.join(f'{r:.2f}' for r in rates))
     eta = self.eta()
     parts.append('eta ' + ('?' if eta is None else
                            tqdm.tqdm.format_interval(eta)))
@@ -209,7 +226,10 @@ class Progress:
     if episodes <= 0:
       return
     self.done += episodes
-    self._recent = (self._recent + [(episodes, successes)])[-_SUCCESS_WINDOW:]
+    if key not in self._order:
+      self._order.append(key)
+    self._recent[key] = (self._recent.get(key, []) + [(episodes, successes)]
+                         )[-_SUCCESS_WINDOW:]
     if self._plain:
       self._maybe_write_line()
     else:
@@ -231,6 +251,7 @@ class Progress:
     return {k: self._reported[k] for k in self._started - self._finished}
 
   def _uncount(self, key):
+    self._recent.pop(key, None)
     lost, self._reported[key] = self._reported[key], 0
     self.done -= lost
     if self.bar is not None and lost:
@@ -255,6 +276,7 @@ class Progress:
     if self._rate_start is None:  # No event came: the sweep's start.
       self._rate_start = self._start
     self._finished.add(job.key)
+    self._last_done = job.key
     missing = self._expected.get(job.key, 0) - self._reported.get(job.key, 0)
     if missing > 0:
       self._reported[job.key] += missing
