@@ -9,8 +9,10 @@ report by name (`ref:insert4`, `ref:paper_protocol/insert4`; a short name
 is looked up under the protocol of the first workdir given,
 `launch.scoring.results`). One input gives its report; several give a comparison,
 each method labelled with its input (`--names`, default the shortest unique
-tail of each path), with a verdict of the first input's methods against
-every other input's (`launch.scoring.compare`). Writes into `--out` (default: the
+tail of each path), with the verdicts of the first input's methods against
+the others', like for like: each against the same method and against PPO
+on its network (`--all_pairs`: against every method;
+`launch.scoring.compare`). Writes into `--out` (default: the
 first workdir), as `report.*` for one input and `comparison.*` for several
 (so a comparison never overwrites a sweep's own report):
 - `report.md`: per target, PPO first, the paper's Tables III/IV format
@@ -101,7 +103,8 @@ def main(argv):
       print(text + f'\n{path}')
       return
     print(report_lib.write_report(paths, out, flags.FLAGS.names,
-                                  flags.FLAGS.phase // 20 - 1, threshold))
+                                  flags.FLAGS.phase // 20 - 1, threshold,
+                                  all_pairs=flags.FLAGS.all_pairs))
   except (ValueError, KeyError, OSError) as err:
     raise SystemExit(f'error: {err}') from None
 
@@ -111,6 +114,9 @@ if __name__ == '__main__':
                       'input that is a workdir).')
   flags.DEFINE_list('names', None, 'A label per input, in order (default: '
                     'the shortest unique tail of each input\'s path).')
+  flags.DEFINE_bool('all_pairs', False, 'Compare each method of the first '
+                    'input with every method of the others (default: like '
+                    'for like, the same method and PPO on its network).')
   flags.DEFINE_integer('phase', 100, 'The phase the verdicts compare: 20, 40, '
                        '60, 80 or 100 (% of training; default the final one).')
   flags.DEFINE_enum('paper_table', None, ['III', 'IV'], "Print the paper's "

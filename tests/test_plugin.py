@@ -218,10 +218,12 @@ def test_verdicts_of_report_entries():
     return {'target': 't/g', 'method': f'{method} [{label}]', 'label': label,
             'episodes': episodes, 'time_limit': 2.0,
             'final_success': {'per_run': per_run}}
-  rows = compare.verdicts([entry('a', 'x', [1.0] * 5),
-                          entry('b', 'ppo', [0.0] * 5),
-                          entry('b', 'apgt', [1.0] * 5),
-                          entry('b', 'ptf', [1.0] * 4)], 'a', {'b'})
+  entries = [entry('a', 'x', [1.0] * 5), entry('b', 'ppo', [0.0] * 5),
+             entry('b', 'apgt', [1.0] * 5), entry('b', 'ptf', [1.0] * 4)]
+  # Like for like: x has no like in b but PPO.
+  assert [v['reference'] for v in compare.verdicts(entries, 'a', {'b'})] == [
+      'ppo [b]']
+  rows = compare.verdicts(entries, 'a', {'b'}, all_pairs=True)
   assert [(v['reference'], v['difference'], v['verdict']) for v in rows] == [
       ('ppo [b]', 1.0, 'better'),
       ('apgt [b]', 0.0, 'no difference at 5 vs 5 runs'),
@@ -239,7 +241,10 @@ def test_verdicts_of_report_entries():
                      dict(entry('b', 'y', [1.0] * 5), target='u/g')],
                     'a', {'b'})
   with pytest.raises(ValueError, match='episode budget 10 vs 20'):
-    compare.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0], 20)],
+    compare.verdicts([entry('a', 'x', [1.0]), entry('b', 'ppo', [1.0], 20)],
+                    'a', {'b'})
+  with pytest.raises(ValueError, match='no method of a has its like in b'):
+    compare.verdicts([entry('a', 'x', [1.0]), entry('b', 'y', [1.0])],
                     'a', {'b'})
 
 

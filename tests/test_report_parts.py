@@ -192,3 +192,38 @@ def test_a_budget_under_five_episodes_leaves_empty_phases_nan_and_quiet():
   np.testing.assert_array_equal(
       results.run_phase_means(full),
       np.stack([p.mean(1) for p in np.array_split(full, 5, axis=1)], 1))
+
+
+def test_a_comparison_is_like_for_like_unless_all_pairs(tmp_path):
+  # Four methods of the shipped insert4 reference as "mine", against the
+  # whole reference: each against the same method and PPO on its network.
+  path = os.path.join(os.path.dirname(baselines.__file__), 'scores',
+                      'paper_protocol', 'insert4.json')
+  with open(path) as f:
+    data = json.load(f)
+  keep = {'ppo', 'apgt_a0.5', 'ppo_smp', 'apgt_a0.5@smp'}
+  data['results'] = [r for r in data['results'] if r['method'] in keep]
+  mine = tmp_path / 'mine' / 'report.json'
+  mine.parent.mkdir()
+  mine.write_text(json.dumps(dict(data, experiment='mine')))
+  out = tmp_path / 'cmp'
+  report.write_report([str(mine), path], str(out), names=['mine', 'ref'])
+  with open(out / 'comparison.json') as f:
+    verdicts = json.load(f)['verdicts']
+  pairs = {(v['method'], v['reference']) for v in verdicts
+           if v['target'] == 'insert4/g'}
+  assert pairs == {
+      ('ppo [mine]', 'ppo [ref]'), ('apgt_a0.5 [mine]', 'ppo [ref]'),
+      ('apgt_a0.5 [mine]', 'apgt_a0.5 [ref]'),
+      ('ppo_smp [mine]', 'ppo_smp [ref]'),
+      ('apgt_a0.5@smp [mine]', 'ppo_smp [ref]'),
+      ('apgt_a0.5@smp [mine]', 'apgt_a0.5@smp [ref]')}
+  # The tables hold those methods only.
+  text = (out / 'comparison.md').read_text()
+  assert '| ptf [ref] |' not in text and '| apgt_a0.5 [ref] |' in text
+  report.write_report([str(mine), path], str(out), names=['mine', 'ref'],
+                      all_pairs=True)
+  with open(out / 'comparison.json') as f:
+    everything = json.load(f)['verdicts']
+  assert len(everything) > 10 * len(verdicts)
+  assert '| ptf [ref] |' in (out / 'comparison.md').read_text()

@@ -80,8 +80,19 @@ def like_for_like(command, workdir, methods=(), num_seeds=None):
   return f'{train}, then python -m launch.report {workdir}'
 
 
-def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
-  """The first input's methods against every reference method, per target.
+def like_pairs(mine, ref):
+  """Whether the comparison of `mine` with `ref` is like for like: the
+  same method in the reference, or the reference's PPO on the network
+  `mine` trains."""
+  own, theirs = mine.split(' [')[0], ref.split(' [')[0]
+  return theirs in (own, names.same_network_ppo(own))
+
+
+def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1,
+             all_pairs=False):
+  """The first input's methods against the reference methods, per target:
+  each against the same method and against PPO on its network (`all_pairs`:
+  against every reference method).
 
   The difference of success IQMs in `phase` (0-4; default the final one),
   own minus reference, with a 95% bootstrap interval
@@ -93,6 +104,7 @@ def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
     ValueError: where a reference lacks per-run scores.
   """
   rows = []
+  unpaired = False  # Targets both hold, but no like-for-like pair.
   by_target = collections.defaultdict(list)
   for r in results:
     by_target[r['target']].append(r)
@@ -103,6 +115,9 @@ def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
                   key=lambda r: r['method'].split(' [')[0] != 'ppo')
     for mine in own:
       for ref in refs:
+        if not (all_pairs or like_pairs(mine['method'], ref['method'])):
+          unpaired = True
+          continue
         differ = settings_difference(mine, ref)
         if differ:
           key, what = differ
@@ -123,6 +138,11 @@ def verdicts(results, own_label, reference_labels, phase=NUM_PHASES - 1):
                      'reference': ref['method'], 'difference': diff,
                      'ci95': [lo, hi],
                      'verdict': stats.verdict(lo, hi, len(a), len(b))})
+  if not rows and unpaired:
+    raise ValueError(f'no method of {own_label} has its like in '
+                     f'{", ".join(sorted(reference_labels))} (the same '
+                     'method, or PPO on its network); --all_pairs compares '
+                     'every pair.')
   if not rows:
     raise ValueError(f'{own_label} and {", ".join(sorted(reference_labels))} '
                      'share no target; compare runs of the same targets.')

@@ -124,6 +124,22 @@ def provenance_markdown(results, sweeps):
   return '\n'.join(lines) + '\n\n'
 
 
+def _like_for_like(results, curves, selection, own_label):
+  """The comparison's rows, curves and selections cut to the first input's
+  methods and, of the others, those it is compared with: the same method
+  and PPO on its network (`compare.like_pairs`)."""
+  own = {(r['target'], r['method']) for r in results
+         if r['label'] == own_label}
+
+  def kept(target, method):
+    return (target, method) in own or any(
+        t == target and compare.like_pairs(m, method) for t, m in own)
+  return ([r for r in results if kept(r['target'], r['method'])],
+          {t: {m: c for m, c in methods.items() if kept(t, m)}
+           for t, methods in curves.items()},
+          {(t, m): s for (t, m), s in selection.items() if kept(t, m)})
+
+
 def _watch_markdown(workdir, out_dir):
   """`## Watch`: links to the GIFs `launch.watch` made in the workdir."""
   gifs = sorted(glob.glob(os.path.join(workdir, 'watch', '*.gif')))
@@ -137,9 +153,10 @@ def _watch_markdown(workdir, out_dir):
   return '\n'.join(lines) + '\n\n'
 
 
-def _verdicts(results, labels, phase, own_input):
+def _verdicts(results, labels, phase, own_input, all_pairs=False):
   try:
-    return compare.verdicts(results, labels[0], set(labels[1:]), phase)
+    return compare.verdicts(results, labels[0], set(labels[1:]), phase,
+                            all_pairs)
   except compare.Mismatch as err:
     own = [r for r in results if r['label'] == labels[0]]
     command = next((c for r in own for c in r.get('commands', ())), None)
@@ -152,7 +169,7 @@ def _verdicts(results, labels, phase, own_input):
 
 
 def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
-                 threshold=None, partial=None):
+                 threshold=None, partial=None, all_pairs=False):
   """Writes the report of one input, or the comparison of several.
 
   Beside the phases, each method's transfer metrics per target and its
@@ -162,7 +179,8 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
   One input: report.md, report.json, curves.png (and selection.png). Several:
   comparison.md, comparison.json, comparison_curves.png (and
   comparison_selection.png), with the verdicts of the first input's methods
-  against the others'. `partial`: a line saying that the sweep still runs
+  against the others' (like for like: each against the same method and
+  against PPO on its network; `all_pairs`: against every method). `partial`: a line saying that the sweep still runs
   (the driver's report as each job ends), shown at the top and kept in
   report.json; no figures are drawn then.
 
@@ -193,6 +211,9 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
     for (target, method), shares in input_selection.items():
       selection[(target, shown(method))] = shares
   experiment = ' vs '.join(dict.fromkeys(experiments))
+  if compare_ and not all_pairs:
+    results, curves, selection = _like_for_like(results, curves, selection,
+                                                labels[0])
   stem = 'comparison' if compare_ else 'report'
   data = {'experiment': experiment, 'results': results}
   text = markdown(experiment, results)
@@ -210,7 +231,7 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
                          for m, row in methods.items()}
                      for t, methods in table.items()}
   if compare_:
-    data['verdicts'] = _verdicts(results, labels, phase, paths[0])
+    data['verdicts'] = _verdicts(results, labels, phase, paths[0], all_pairs)
     text += '\n'.join(compare.verdict_markdown(data['verdicts']))
   else:
     for r in results:
