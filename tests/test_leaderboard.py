@@ -425,3 +425,27 @@ def test_cli_refuses_nothing_to_rank_in_one_line(tmp_path):
   assert proc.returncode != 0 and proc.stderr.strip().count('\n') == 0
   assert '--references' in proc.stderr
   assert not (tmp_path / 'leaderboard.md').exists()
+
+
+def test_the_figure_says_nobudget_check_and_shows_a_row_at_zero(
+    tmp_path, monkeypatch):
+  from launch.scoring import board_plots  # pylint: disable=import-outside-toplevel
+  from launch.scoring import plots  # pylint: disable=import-outside-toplevel
+  refs = _report(tmp_path / 'a.json', {'ppo': _twenty(0.5),
+                                       'dead': [0.0] * 20})
+  (board,) = board_lib.build([refs], reference=[True], budget_check=False,
+                             reps=REPS)
+  figures = []
+  # The figure itself, before it is written, to read what it draws.
+  monkeypatch.setattr(plots, 'save', lambda fig, path: figures.append(fig))
+  board_plots.plot([board], str(tmp_path / 'b.png'))
+  ranking = figures[0].axes[0]
+  assert '--nobudget_check' in ranking.get_title(loc='left')
+  # The row at 0: its dot is drawn past the axis edge, not clipped away.
+  at_zero = [line for line in ranking.get_lines()
+             if list(line.get_xdata()) == [0.0] and line.get_marker() == 'o']
+  assert at_zero and not at_zero[0].get_clip_on()
+  (board,) = board_lib.build([refs], reference=[True], reps=REPS)
+  board_plots.plot([board], str(tmp_path / 'c.png'))
+  assert 'budget' not in figures[1].axes[0].get_title(loc='left')
+  plots.pyplot().close('all')

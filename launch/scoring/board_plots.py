@@ -57,7 +57,11 @@ def plot(boards, path):
       point, lo, hi = r[b['rank_by']]
       ax.plot([lo, hi], [yk, yk], color=color, linewidth=6, alpha=0.55,
               solid_capstyle='butt')
-      ax.plot([point], [yk], marker='|', markersize=14, color='black')
+      # A dot as well, so that a row at 0 (or 1) shows past the axis edge.
+      ax.plot([point], [yk], marker='|', markersize=14, color='black',
+              clip_on=False)
+      ax.plot([point], [yk], marker='o', markersize=3, color=color,
+              clip_on=False, zorder=3)
     ax.set_yticks(y)
     ax.set_yticklabels([f'{r["method"]}  (group {r["group"]})'
                         if r['group'] is not None else
@@ -75,8 +79,11 @@ def plot(boards, path):
               transform=ax.transAxes, fontsize=8, fontweight='bold',
               va='top')
     ax.set_xlabel(_axis_label(b), fontsize=9)
-    ax.set_title(f'{b["tier"]} tier ({b["protocol"]} protocol)', fontsize=10,
-                 loc='left')
+    ax.set_title(f'{b["tier"]} tier ({b["protocol"]} protocol)'
+                 + ('' if b.get('budget_check', True) else
+                    '\n--nobudget_check: any budget ranked'), fontsize=10,
+                 loc='left', color='black' if b.get('budget_check', True)
+                 else 'firebrick')
     ax.grid(axis='x', alpha=0.3)
     taus = np.asarray(b['thresholds'])
     # The rows of the curves figure in colour, with their bands (PPO
