@@ -139,6 +139,33 @@ def resumable(agent) -> bool:
              for name in ('train_state', 'load_train_state'))
 
 
+def declared_options(factory: Callable) -> Dict[str, Any]:
+  """{key: default} of the options `factory` declares, which may be set
+  from the command line (`--config.agent.KEY=VALUE`): those of its
+  `default_config()` (a mapping, or a ConfigDict), else the fields of the
+  dataclass its `options` parameter is annotated with or defaults to;
+  {} for a factory that declares none."""
+  make_default = getattr(factory, 'default_config', None)
+  if callable(make_default):
+    found = make_default()
+    return dict(found.to_dict() if hasattr(found, 'to_dict') else found)
+  try:
+    param = inspect.signature(factory).parameters.get('options')
+  except (TypeError, ValueError):
+    param = None
+  if param is None:
+    return {}
+  for hint in (param.annotation, param.default):
+    if dataclasses.is_dataclass(hint):
+      return {f.name: (getattr(hint, f.name) if not isinstance(hint, type)
+                       else f.default) for f in dataclasses.fields(hint)
+              if f.default is not dataclasses.MISSING
+              or not isinstance(hint, type)}
+    if isinstance(hint, Mapping):
+      return dict(hint)
+  return {}
+
+
 def options_from(cls, options=None, **overrides):
   """A frozen options dataclass from None, an instance or a mapping.
 

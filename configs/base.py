@@ -191,8 +191,10 @@ def get_config(protocol=protocols.DEFAULT):
       'pretrained': '',
   })
   # The section handed as `options` to any other agent (registered, or
-  # named by import path) whose factory takes `options`. Declare its keys in
-  # your own config file (a locked config takes no new keys from the command
-  # line), then override them with --config.agent.KEY=VALUE.
+  # named by import path) whose factory takes `options`. Set a key with
+  # --config.agent.KEY=VALUE where the factory declares it (a
+  # default_config(), or an options dataclass as its `options` parameter's
+  # annotation or default: agents.core.declared_options), or declare the
+  # keys in your own config file.
   config.agent = ml_collections.ConfigDict()
   return protocols.apply(config, protocol)

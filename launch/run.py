@@ -28,6 +28,8 @@ if __name__ == '__main__':
   # importing this module (the tests do) leaves the importer's Ctrl-C alone.
   signal.signal(signal.SIGINT, _interrupted)
 
+import ast  # noqa: E402
+import difflib  # noqa: E402
 import importlib.util  # noqa: E402
 import re  # noqa: E402
 
@@ -43,6 +45,8 @@ from launch.sweep import export  # noqa: E402
 from launch.scoring import shipped  # noqa: E402
 from launch.sweep import driver as sweep  # noqa: E402
 from launch.sweep import workdir as workdir_lib  # noqa: E402
+from launch.sweep import methods as methods_lib  # noqa: E402
+from agents import core as agents_core  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file(
     'config', None, 'Experiment config file, e.g. configs/insert4.py.',
@@ -154,6 +158,86 @@ def shipped_config(argv):
   return out
 
 
+_AGENT = '--config.agent.'
+# The command line as given, for the record of the runs.
+_COMMAND_ARGV = list(sys.argv)
+
+
+def _split_agent_options(argv):
+  """argv without the `--config.agent.KEY=VALUE` flags whose KEY the config
+  file's `agent` section lacks (ml_collections would refuse them), and
+  those as {KEY: VALUE}: a plug-in's declared options, set after parsing
+  (`_apply_agent_options`)."""
+  spec = next((a[len('--config='):] for a in argv
+               if a.startswith('--config=')), None)
+  loaded = _load_config(spec) if spec else None
+  present = set((loaded.get('agent') or {}) if loaded is not None else ())
+  rest, extra = [], {}
+  for arg in argv:
+    name, eq, value = arg.partition('=')
+    key = name[len(_AGENT):] if name.startswith(_AGENT) else ''
+    if eq and key and '.' not in key and key not in present:
+      extra[key] = value
+    else:
+      rest.append(arg)
+  return rest, extra
+
+
+def _typed(key, text, default):
+  """`text` as a value of `default`'s type (a bool from true/false)."""
+  try:
+    if isinstance(default, bool):
+      return {'true': True, 'false': False}[text.strip().lower()]
+    if isinstance(default, (int, float, str)):
+      return type(default)(text)
+    return ast.literal_eval(text)
+  except (KeyError, ValueError, SyntaxError):
+    kind = type(default).__name__
+    raise SystemExit(f'error: bad config override agent.{key}={text}: '
+                     f'expected a{"n" if kind[0] in "aeiou" else ""} {kind}, '
+                     f'like the default {default!r}') from None
+
+
+def _agent_hint(key, section, declared, owners):
+  """What an unknown `agent.KEY` could have meant: a close key, the keys
+  the config or a plug-in declares, or how to declare them."""
+  close = difflib.get_close_matches(key, sorted(set(section) | set(declared)),
+                                    n=1)
+  if close:
+    return f'; did you mean agent.{close[0]}?'
+  if section:
+    return f' (config.agent has {", ".join(sorted(section))})'
+  if declared:
+    return f' ({", ".join(owners)} declares {", ".join(sorted(declared))})'
+  return (' (config.agent is empty until your config file declares its '
+          'keys, or a plug-in of config.methods does: a default_config() or '
+          'an options dataclass; see docs/plugins.md)')
+
+
+def _apply_agent_options(config, extra):
+  """Sets the `--config.agent.KEY=VALUE` the config file did not declare,
+  for keys a plug-in of `config.methods` declares
+  (`agents.core.declared_options`); any other is one line."""
+  if not extra:
+    return
+  declared, owners = {}, []
+  for name in (m.strip() for m in config.methods.split(',')):
+    if not name or ':' not in name.split('@')[0]:
+      continue  # The paper's methods have their own sections.
+    try:
+      found = agents_core.declared_options(methods_lib.parse(name).factory)
+    except ValueError as err:
+      raise SystemExit(f'error: {err}') from None
+    declared.update(found)
+    owners += [name] if found else []
+  for key, text in extra.items():
+    if key not in declared:
+      raise SystemExit(f'error: unknown config key agent.{key}'
+                       + _agent_hint(key, config.agent, declared, owners))
+    with config.unlocked():
+      config.agent[key] = _typed(key, text, declared[key])
+
+
 def _no_config():
   return ('error: give --config, e.g. python -m launch.run '
           f'--config=configs/reacher3.py (shipped: {_shipped_configs()})')
@@ -166,6 +250,11 @@ def _parse_flags(argv):
   except ValueError as err:
     raise SystemExit(f'error: {err}') from None
   given = any(a == '--config' or a.startswith('--config=') for a in argv)
+  argv, agent_options = _split_agent_options(argv)
+  # ml_collections finds the overrides in sys.argv itself: those set after
+  # parsing leave it (the recorded command keeps them, `_COMMAND_ARGV`).
+  sys.argv[:] = [a for a in sys.argv if a.partition('=')[0] not in {
+      _AGENT + key for key in agent_options}]
   try:
     parsed = flags.FLAGS(argv)
   except OSError as err:  # A config file that is missing or fails to load.
@@ -189,6 +278,7 @@ def _parse_flags(argv):
                      ) from None
   if _CONFIG.value is None:  # absl's own check would give no example.
     raise SystemExit(_no_config())
+  _apply_agent_options(_CONFIG.value, agent_options)
   return parsed
 
 
@@ -201,7 +291,7 @@ def main(argv):
   except OSError as err:  # A config file that is missing or fails to load.
     raise SystemExit(f'error: cannot load --config: {_one_line(err)}'
                      ) from None
-  command = sweep.default_command(sys.argv[1:],
+  command = sweep.default_command(_COMMAND_ARGV[1:],
                                   sweep.recorded_env(_USER_ENV))
   try:
     report = sweep.run(config, _WORKDIR.value, _LAUNCHER.value,

@@ -257,3 +257,80 @@ def test_a_misspelt_plugin_attribute_gets_did_you_mean():
   # Nothing near: what the module has.
   with pytest.raises(ValueError, match='; agents.ppo has '):
     core.resolve('agents.ppo:Zzzzzz')
+
+
+OPTIONS_PLUGIN = '''\
+"""A plug-in whose options a dataclass declares."""
+import dataclasses
+
+from agents import core
+from agents.ppo import PPO
+
+
+@dataclasses.dataclass(frozen=True)
+class CoefOptions:
+  coef: float = 0.1
+  steps: int = 3
+
+
+class Coef(PPO):
+
+  def __init__(self, task, seeds, config=None, options: CoefOptions = None):
+    super().__init__(task, seeds, config)
+    self.options = core.options_from(CoefOptions, options)
+
+
+class Defaults(PPO):
+
+  @staticmethod
+  def default_config():
+    return {'weight': 1.0, 'greedy': False}
+
+  def __init__(self, task, seeds, config=None, options=None):
+    super().__init__(task, seeds, config)
+'''
+
+
+def test_declared_options_come_from_default_config_or_the_options_dataclass(
+    tmp_path, monkeypatch):
+  (tmp_path / 'opt_plugins.py').write_text(OPTIONS_PLUGIN)
+  monkeypatch.syspath_prepend(str(tmp_path))
+  module = importlib.import_module('opt_plugins')
+  assert agents.core.declared_options(module.Coef) == {'coef': 0.1,
+                                                       'steps': 3}
+  assert agents.core.declared_options(module.Defaults) == {'weight': 1.0,
+                                                           'greedy': False}
+  assert agents.core.declared_options(agents.ppo.PPO) == {}
+
+
+def test_a_plugins_declared_option_is_set_from_the_command_line(tmp_path):
+  (tmp_path / 'opt_plugins.py').write_text(OPTIONS_PLUGIN)
+  env = dict(os.environ, MUJOCO_GL='egl',
+             PYTHONPATH=f'{tmp_path}{os.pathsep}{ROOT}')
+
+  def run(*flags):
+    return subprocess.run(
+        [sys.executable, '-m', 'launch.run', '--config=configs/reacher3.py',
+         '--config.targets=reacher3/g', '--config.num_seeds=1',
+         '--config.episodes=3', '--config.ppo.rollout_length=16',
+         '--config.ppo.num_envs=2', '--config.methods=opt_plugins:Coef',
+         f'--workdir={tmp_path / "wd"}', *flags], cwd=str(tmp_path),
+        env=env, capture_output=True, text=True, check=False)
+  proc = run('--config.agent.coeff=0.3', '--config.agent.steps=many')
+  assert proc.returncode == 1 and 'Traceback' not in proc.stderr
+  assert proc.stderr.strip().splitlines()[-1] == (
+      'error: unknown config key agent.coeff; did you mean agent.coef?')
+  proc = run('--config.agent.xyz=1')
+  assert proc.stderr.strip().splitlines()[-1] == (
+      'error: unknown config key agent.xyz (opt_plugins:Coef declares coef, '
+      'steps)')
+  assert not (tmp_path / 'wd').exists()
+  proc = run('--config.agent.steps=many')
+  assert proc.stderr.strip().splitlines()[-1] == (
+      'error: bad config override agent.steps=many: expected an int, like '
+      'the default 3')
+  proc = run('--config.agent.coef=0.3')
+  assert proc.returncode == 0, proc.stderr[-2000:]
+  config = json.loads((tmp_path / 'wd' / 'config.json').read_text())
+  assert config['agent'] == {'coef': 0.3}
+  assert '--config.agent.coef=0.3' in config['command']
