@@ -95,6 +95,10 @@ def get_config(protocol=protocols.DEFAULT):
   # beside PPO's of the same seed (python -m launch.watch), linked from the
   # report. It changes no number.
   config.watch = False
+  # At the sweep's end, each run's deterministic policy (its mean action) on
+  # this many fresh episodes (launch/sweep/evaluation.py; 0: none), as a
+  # section of the report. It changes no number of the training.
+  config.evaluation_episodes = 0
   # Mid-job checkpoints: a running job writes its whole state (agent, envs,
   # loop, records so far) to checkpoint_dir at an update boundary about
   # this often, so a stop (Ctrl-C, SIGTERM, SIGKILL, a lost Ray worker)

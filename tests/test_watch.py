@@ -1,7 +1,8 @@
 """`python -m launch.watch`: a trained run's deterministic episode beside
 PPO's of the same seed, from a folder outside the clone, for a shipped
 method and for a plug-in (built again with its sources); each episode's
-last frame its own; bad values one line before anything is rendered."""
+last frame its own; bad values one line before anything is rendered. And
+a sweep's end: `watch` and `evaluation_episodes` in its report."""
 
 import os
 import subprocess
@@ -42,7 +43,8 @@ def workdir(tmp_path_factory):
   try:
     out = root / 'wd'
     sweep.run(_tiny(methods=f'ppo,apgt_a0.5,{PLUGIN_METHOD}', num_seeds=3,
-                    targets='reacher3/g', watch=True), str(out))
+                    targets='reacher3/g', watch=True,
+                    evaluation_episodes=10), str(out))
   finally:
     sys.path.remove(str(root))
   return out
@@ -144,3 +146,22 @@ def test_the_sweep_makes_one_per_method_and_the_report_links_them(workdir):
   assert '## Watch' in report
   for gif in gifs:
     assert f'(watch/{gif})' in report
+
+
+def test_the_sweep_evaluates_each_run_and_the_report_shows_it(workdir):
+  # `--config.evaluation_episodes=10`: each run's mean action on 10 fresh
+  # episodes, per method, in evaluation.json and the report.
+  import json  # pylint: disable=import-outside-toplevel
+  found = json.loads((workdir / 'evaluation.json').read_text())
+  assert found['episodes'] == 10
+  rows = {r['method']: r for r in found['results']}
+  assert set(rows) == {'ppo', 'apgt_a0.5', PLUGIN_METHOD}
+  assert all(len(r['success']) == 3 and r['episodes'] == 10
+             for r in rows.values())
+  report = (workdir / 'report.md').read_text()
+  assert '## Deterministic evaluation' in report
+  ppo = rows['ppo']
+  assert (f'| reacher3/g | ppo | {ppo["iqm"]:.2f} [{ppo["ci95"][0]:.2f}, '
+          f'{ppo["ci95"][1]:.2f}] | 3 |') in report
+  reported = json.loads((workdir / 'report.json').read_text())
+  assert reported['evaluation']['results'] == found['results']

@@ -140,6 +140,36 @@ def _like_for_like(results, curves, selection, own_label):
           {(t, m): s for (t, m), s in selection.items() if kept(t, m)})
 
 
+def _evaluation(workdir):
+  """The workdir's deterministic evaluation (`evaluation.json`, written by
+  `launch.evaluate` or a sweep's `evaluation_episodes`), or None."""
+  path = os.path.join(workdir, 'evaluation.json')
+  if not os.path.isfile(path):
+    return None
+  with open(path) as f:
+    return json.load(f)
+
+
+def _evaluation_markdown(found):
+  """`## Deterministic evaluation`: per target and method, the IQM of the
+  runs' success with their mean action on fresh episodes."""
+  if not found or not found.get('results'):
+    return ''
+  episodes = found.get('episodes') or found['results'][0].get('episodes')
+  lines = ['## Deterministic evaluation', '',
+           f"Each run's mean action on {episodes} fresh episodes of its "
+           'target (seeded apart from training; `agents.evaluate`), the IQM '
+           'over runs with its 95% stratified-bootstrap interval; the tables '
+           'above are the learning episodes.', '',
+           '| target | method | deterministic success IQM [95% CI] | runs |',
+           '|---|---|---|---:|']
+  for r in found['results']:
+    lines.append(f'| {r["target"]} | {r["method"]} | {r["iqm"]:.2f} '
+                 f'[{r["ci95"][0]:.2f}, {r["ci95"][1]:.2f}] | '
+                 f'{len(r["success"])} |')
+  return '\n'.join(lines) + '\n\n'
+
+
 def _watch_markdown(workdir, out_dir):
   """`## Watch`: links to the GIFs `launch.watch` made in the workdir."""
   gifs = sorted(glob.glob(os.path.join(workdir, 'watch', '*.gif')))
@@ -248,6 +278,8 @@ def write_report(inputs, out_dir, names=None, phase=NUM_PHASES - 1,
       with open(config_path) as f:
         data['config'] = json.load(f)
     text += provenance_markdown(results, data['sweeps'])
+    data['evaluation'] = _evaluation(paths[0])
+    text += _evaluation_markdown(data['evaluation'])
     text += _watch_markdown(paths[0], out_dir)
   os.makedirs(out_dir, exist_ok=True)
   with atomic.atomic_open(os.path.join(out_dir, stem + '.json'), 'w') as f:

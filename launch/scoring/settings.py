@@ -12,7 +12,7 @@ EXECUTION_KEYS = ('num_workers', 'seeds_per_job', 'targets', 'methods',
                   'num_seeds', 'seed_offset', 'export_sources',
                   'export_sources_to', 'command', 'sources_dir',
                   'tensorboard', 'checkpoint_seconds', 'checkpoint_dir',
-                  'ray_max_retries', 'watch')
+                  'ray_max_retries', 'watch', 'evaluation_episodes')
 
 # Keys added since workdirs were first written, with the value a workdir
 # without them was made under: such a workdir resumes as before. Literal

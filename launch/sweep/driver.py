@@ -15,6 +15,7 @@ import shlex
 import sys
 import time
 
+from launch.sweep import evaluation
 from launch.sweep import executors
 from launch.sweep import experiment as experiment_lib
 from launch.sweep import export
@@ -148,6 +149,11 @@ def _run(experiment, workdir, plain, launcher, ray_address, store, running):
       out = export.export_dir(config, workdir)
       if out is not None:
         export.export_sources(workdir, experiment, out, plain['command'])
+      if config.get('evaluation_episodes'):
+        # Each run's mean action on fresh episodes, for the report.
+        evaluation.write(workdir, evaluation.evaluate_workdir(
+            workdir, config.evaluation_episodes), config.evaluation_episodes,
+                         plain['command'])
       if config.get('watch'):
         _watch(experiment, workdir)
       return report_lib.write_report([workdir], workdir)

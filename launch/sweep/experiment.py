@@ -267,6 +267,8 @@ def build(config) -> Experiment:
                      f'(0: no mid-job checkpoints), got {every!r}.')
   checks.check_integer('ray_max_retries', c.get('ray_max_retries', 3),
                        minimum=0)
+  checks.check_integer('evaluation_episodes', c.get('evaluation_episodes', 0),
+                       minimum=0)
   if not isinstance(c.get('watch', False), bool):
     raise ValueError(f"watch must be True or False, got {c.get('watch')!r}.")
   if not isinstance(c.get('checkpoint_dir', ''), str):
