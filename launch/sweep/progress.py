@@ -1,15 +1,13 @@
 """The progress of a sweep: learning episodes, live success, and an ETA.
 
 The executors feed `Progress` the learning episodes of the running jobs as
-they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray task's
-through `Batched`, every few seconds), each finished job (`job_done`), and a
-`tick` now and then while they wait. The ETA is the episodes left at the
-rate of the episodes done so far, across every running job, since the
-first job started training (its `(key, 0, 0)`
-event; the workers' start-up before it, tens of seconds on a busy machine,
-would weigh on the first minutes' rate as if it were training): with
-several workers that rate already holds the parallelism, and it is known
-`SETTLE` seconds after the first job's start, long before a job finishes.
+they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray
+task's through `Batched`, every few seconds), each finished job
+(`job_done`), and a `tick` now and then while they wait. The ETA is the
+episodes left at the rate of the episodes done since the first job started
+training (its `(key, 0, 0)` event; the workers' start-up before it would
+weigh on the rate as if it were training): with several workers that rate
+holds the parallelism, and it is known `SETTLE` s after the first start.
 Runs a resumed workdir already holds count in the bar but not in the rate
 (they were not made now). The live success is each running job's own, over
 its last episode events (`success 0.53 / 0.41`, in the order the jobs
@@ -114,7 +112,7 @@ class Progress:
     self._started = set()  # The jobs whose start event came,
     self._finished = set()  # and those done.
     self._heartbeat, self._beat_every = heartbeat, heartbeat_seconds
-    self._last_beat = None
+    self._last_beat = -float('inf')
     self._initial = done_runs * episodes
     self.total = self._initial + sum(self._expected.values())
     self.done = self._initial
@@ -154,10 +152,9 @@ class Progress:
                        self.total - self._initial)
 
   def success(self, key=None):
-    """Job `key`'s success rate over its last episodes; None before any
-    of them ended. Without `key`: the rates of the running jobs that have
-    one, in the order they started (or, with none running, the rate of
-    the job that finished last), as a list."""
+    """Job `key`'s success rate over its last episodes (None before any);
+    without `key`, the list of the running jobs' in the order they started
+    (with none running, the last finished job's)."""
     if key is not None:
       recent = self._recent.get(key, ())
       n = sum(e for e, _ in recent)
@@ -239,10 +236,8 @@ class Progress:
       self.bar.update(episodes)
 
   def _beat(self):
-    now = self._clock()
-    if self._heartbeat is not None and (
-        self._last_beat is None or now - self._last_beat >= self._beat_every):
-      self._last_beat = now
+    if self._heartbeat and self._clock() - self._last_beat >= self._beat_every:
+      self._last_beat = self._clock()
       self._heartbeat()
 
   def in_progress(self):
@@ -254,7 +249,7 @@ class Progress:
     self._recent.pop(key, None)
     lost, self._reported[key] = self._reported[key], 0
     self.done -= lost
-    if self.bar is not None and lost:
+    if self.bar is not None:
       self.bar.update(-lost)
 
   def tick(self):
