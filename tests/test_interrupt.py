@@ -73,11 +73,11 @@ def test_a_signal_to_the_process_group_stops_the_sweep(tmp_path, signum,
                               env=dict(os.environ, MUJOCO_GL='egl'))
   try:
     deadline = time.time() + 180
-    # A job finished, and another's checkpoint written: the stop then
-    # keeps a run and part of a job.
+    # A job finished (its partial report written), and another's
+    # checkpoint: the stop then keeps a run and part of a job.
     while time.time() < deadline and not (
-        'finished' in out.read_text() and (workdir / 'resume').is_dir()
-        and _unfinished_checkpoints(workdir)):
+        'finished' in out.read_text() and (workdir / 'report.md').exists()
+        and (workdir / 'resume').is_dir() and _unfinished_checkpoints(workdir)):
       assert driver.poll() is None, err.read_text()
       time.sleep(0.05)
     assert 'finished' in out.read_text(), 'no job finished in 180 s'

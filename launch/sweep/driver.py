@@ -230,6 +230,7 @@ def _train(experiment, workdir, plain, launcher, store, running):
     resume.check(store, jobs, plain)
   print(f'{config.name}: {_first_line(store, jobs, done, plain)}, '
         f'workdir {workdir}', flush=True)
+  workdir_lib.log_killed(workdir)  # A launch a SIGKILL ended, if any.
   if not jobs:
     return
   workdir_lib.begin_launch(workdir, jobs, launcher, plain.get('command'),
@@ -260,7 +261,7 @@ def _train(experiment, workdir, plain, launcher, store, running):
           progress, finished, config.num_workers, store)
     else:
       ray_executor.run_ray(jobs, plain, progress, finished, store,
-                        config.get('ray_max_retries', 3))
+                           config.get('ray_max_retries', 3))
     end = 'done'
   except Interrupted:
     end = 'interrupted'
