@@ -196,10 +196,12 @@ def episode(agent, record, seed, time_limit, camera, size):
     # After the step that ends the episode the physics is still the
     # episode's own: the next step would reset it.
     frames.append(env.physics.render(size, size, camera_id=camera))
-  return frames, steps, bool(env.task.success(env.physics))
+  success = bool(env.task.success(env.physics))
+  env.close()
+  return frames, steps, success
 
 
-def _titled(frames, title, outcome, steps):
+def _titled(frames, title, outcome, success, steps):
   """The frames with a title bar: the method and seed, then the outcome
   from the episode's last step on."""
   from PIL import Image, ImageDraw, ImageFont  # pylint: disable=import-outside-toplevel
@@ -214,8 +216,8 @@ def _titled(frames, title, outcome, steps):
     draw.text((6, 2), title, fill='black', font=font)
     done = t >= len(frames) - 1
     draw.text((6, 18), outcome if done else f'step {t}',
-              fill=('darkgreen' if 'goal' in outcome and done else
-                    'firebrick' if done else 'dimgray'), font=font)
+              fill=('dimgray' if not done else
+                    'darkgreen' if success else 'firebrick'), font=font)
     out.append(np.asarray(image))
   return out
 
@@ -259,10 +261,10 @@ def watch(workdir, target=None, method=None, run='median', output=None,
     outcome = (f'goal at step {steps}' if success else
                f'time limit at step {steps}, no goal')
     rolled.append((frames, steps, f'{panel_record["method"]}  seed {seed}',
-                   outcome))
-  longest = max(steps for _, steps, _, _ in rolled)
-  titled = [_titled(frames, title, outcome, longest)
-            for frames, _, title, outcome in rolled]
+                   outcome, success))
+  longest = max(r[1] for r in rolled)
+  titled = [_titled(frames, title, outcome, success, longest)
+            for frames, _, title, outcome, success in rolled]
   video = [np.concatenate(row, axis=1) for row in zip(*titled, strict=True)]
   rendering.save_frames(video, output, fps=25)
   return output
