@@ -29,10 +29,11 @@ import time
 from absl import app
 from absl import flags
 
+from benchmarks.resume_check import numbers  # The numbers a resume keeps.
+
 FLAGS = flags.FLAGS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-NUMBERS = ('returns', 'success', 'lengths', 'env_steps', 'updates')
 
 
 def start_cluster(port, cwd, num_cpus=1):
@@ -99,16 +100,6 @@ def kill_worker_at(store, driver, episodes, timeout=300.0):
       return held
     time.sleep(0.05)
   raise RuntimeError(f'no checkpoint of {episodes} episodes in {timeout} s')
-
-
-def numbers(workdir):
-  """{record file: the numbers a resume must keep} of a workdir's runs."""
-  out = {}
-  for path in sorted(glob.glob(os.path.join(workdir, 'runs', '*.json'))):
-    with open(path) as f:
-      record = json.load(f)
-    out[os.path.basename(path)] = {k: record[k] for k in NUMBERS}
-  return out
 
 
 def resumed_from(workdir):

@@ -205,9 +205,8 @@ HEARTBEAT_SECONDS = 10.0
 
 
 def begin_launch(workdir, jobs, launcher, command, commit):
-  """Records the launch that starts training `jobs` (`launch.json`),
-  after logging one a SIGKILL left behind (`log_killed`)."""
-  log_killed(workdir)
+  """Records the launch that starts training `jobs` (`launch.json`); one
+  a SIGKILL left behind is logged first (`log_killed`, by the driver)."""
   start = time.time()
   record = {'started': time.strftime('%Y-%m-%dT%H:%M:%S',
                                      time.localtime(start)),
