@@ -108,8 +108,10 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
       `episodes` episodes do not depend on the other runs in the batch.
     on_update: optional `on_update(metrics, episodes_done [R])` after each
       update.
-    on_episodes: optional `on_episodes(runs, returns, success)` with arrays
-      of the learning episodes that just ended (those within the budget).
+    on_episodes: optional `on_episodes(runs, returns, success, lengths)`
+      with arrays of the learning episodes that just ended (those within
+      the budget) and their control steps (None with `budget_unit`
+      'updates', where one episode can fill several entries).
     max_env_steps: optional cap on loop iterations, i.e. control steps of
       every env (a benchmark's budget, or a safety net); a resumed loop
       counts the steps before the stop.
@@ -182,7 +184,8 @@ def train(agent: core.Agent, venv, num_seeds: int, episodes: int,
           done_count[r] += 1
       if on_episodes is not None and rec_runs:
         r, k = np.asarray(rec_runs).T
-        on_episodes(r, log.returns[r, k], log.success[r, k])
+        on_episodes(r, log.returns[r, k], log.success[r, k],
+                    log.lengths[r, k])
       newly_done = (done_count >= episodes) & active
       if newly_done.any():
         agent.freeze(newly_done)
@@ -287,7 +290,7 @@ def _train_updates(agent, venv, num_seeds, updates, on_update, on_episodes,
       pending[r] = []
     if on_episodes is not None and rec:
       r, k = np.asarray(rec).T
-      on_episodes(r, log.returns[r, k], log.success[r, k])
+      on_episodes(r, log.returns[r, k], log.success[r, k], None)
     if metrics is not None:
       if on_update is not None:
         on_update(metrics, filled.copy())

@@ -1,6 +1,6 @@
-"""The sweep's progress by hand, on a fake clock: an ETA from the episodes of
-the running jobs (known before any job finishes, resumed runs not in the
-rate), each job counted once, a few plain lines where stderr is not a
+"""The sweep's progress by hand, on a fake clock: an ETA from the priors and
+the running jobs' own rates (known before any job finishes, resumed runs not
+in the rate; tests/test_eta.py has its parts), each job counted once, a few plain lines where stderr is not a
 terminal, and a Ray task's events sent in batches."""
 
 import collections
@@ -8,9 +8,17 @@ import io
 
 import pytest
 
+from launch.sweep import eta
 from launch.sweep import progress as progress_lib
 
 Job = collections.namedtuple('Job', 'key seeds')
+
+
+@pytest.fixture(autouse=True)
+def no_lag(monkeypatch):
+  """The hand-worked ETAs here leave out a job's lag behind its slowest run
+  (tests/test_eta.py has it)."""
+  monkeypatch.setattr(eta, 'LAG', 0.0)
 
 # Two jobs of two runs each, 100 episodes a run: 400 episodes.
 JOBS = (Job('a', (0, 1)), Job('b', (2, 3)))
@@ -45,39 +53,71 @@ def _start(progress):
   progress.add(0, 0, 'b')
 
 
-def test_eta_from_the_first_episodes_before_any_job_finishes():
+def test_eta_from_each_running_jobs_own_rate_before_any_job_finishes():
   clock = Clock()
   progress = _progress(clock)
-  clock.now += 40  # The workers start up: not in the rate.
+  clock.now += 40  # The workers start up: not in any rate.
   _start(progress)
-  assert progress.eta() is None
+  assert progress.eta() is None  # No priors (these jobs have no cell).
   clock.now += 5
   progress.add(10, 2, 'a')
-  assert progress.eta() is None  # Too soon to tell.
-  clock.now += 5
   progress.add(10, 3, 'b')
-  # 20 episodes in the 10 s since the jobs started: 2 a second, 380 left,
-  # 190 s.
-  assert progress.eta() == pytest.approx(190.0)
+  clock.now += 10
+  assert progress.eta() is None  # Too soon to tell.
+  clock.now += 10
+  progress.add(40, 0, 'a')
+  progress.add(20, 0, 'b')
+  # a: 40 episodes in the 20 s since its first: 2 a second, 150 left in
+  # 75 s; b: 1 a second, 170 left in 170 s. Both running: 170 s.
+  assert progress.eta() == pytest.approx(170.0)
   # Each running job's own success, in the order they started.
-  assert progress.success() == pytest.approx([0.2, 0.3])
+  assert progress.success() == pytest.approx([0.04, 0.1])
   assert progress.line() == (
-      'episodes:   5% 20/400 ep [00:50, success 0.20 / 0.30, eta 03:10]')
+      'episodes:  20% 80/400 ep [01:05, success 0.04 / 0.10, eta 02:50]')
 
 
-def test_eta_from_the_rate_across_running_jobs():
+def test_with_priors_the_eta_is_shown_at_once_and_marked_until_measured():
   clock = Clock()
-  progress = _progress(clock)
+  jobs = JOBS + (Job('c', (4, 5)),)
+  progress = progress_lib.Progress(
+      jobs, 100, file=io.StringIO(), plain=True, clock=clock,
+      priors={'a': 100.0, 'b': 200.0, 'c': 100.0}, workers=2)
+  # a and b at once, c after a: 200 s, on the priors alone.
+  assert progress.eta_estimate() == (200.0, False)
+  assert progress.line().endswith('eta ~03:20]')
   _start(progress)
-  for _ in range(3):  # Two workers, 20 episodes each every 10 s.
-    clock.now += 10
-    progress.add(20, 10, 'a')
-    progress.add(20, 10, 'b')
-  # 120 episodes in 30 s: 4 a second, 280 left, 70 s.
-  assert progress.done == 120
-  assert progress.eta() == pytest.approx(70.0)
-  assert 'eta 01:10' in progress.line()
-  assert progress.line().startswith('episodes:  30% 120/400 ep [00:30, ')
+  clock.now += 1
+  progress.add(10, 0, 'a')
+  clock.now += 20
+  progress.add(50, 0, 'a')  # 2.5 a second: 140 left in 56 s; 80 s in all,
+  # 0.8 of its prior: b at 0.8 x 200 = 160 s, c at 80 s after a.
+  assert progress.eta_estimate() == (pytest.approx(160.0), True)
+  assert progress.line().endswith('eta 02:40]')
+
+
+def test_a_job_with_known_steps_is_timed_by_them():
+  clock = Clock()
+  progress = progress_lib.Progress(
+      JOBS, 100, file=io.StringIO(), plain=True, clock=clock,
+      steps={'a': 10000})
+  progress.add(0, 0, 'b')
+  progress.add(200, 0, 'b', None)  # b, timed by its episodes, is done.
+  progress.job_done(JOBS[1], 'finished b in 50 s', 50.0)
+  progress.add(0, 0, 'a')
+  clock.now += 1
+  progress.add(1, 0, 'a', 100)
+  clock.now += 20
+  progress.add(49, 0, 'a', 2000)
+  # 2000 steps in the 20 s since its first count: 100 a second, 7900 left
+  # in 79 s (by its episodes, 49 in 20 s, 150 left: 61 s; its first
+  # episodes were the longest).
+  assert progress.eta() == pytest.approx(79.0)
+  # Steps not known (an old checkpoint's) count at its steps per episode.
+  progress.add(10, 0, 'a', None)
+  assert progress._work['a'] == pytest.approx(2100 + 10 * 10000 / 200)
+  # A job with episodes left is never done by its steps alone.
+  progress.add(10, 0, 'a', 10 ** 6)
+  assert progress._work['a'] == pytest.approx(0.995 * 10000)
 
 
 def test_resumed_runs_show_as_done_but_are_not_in_the_rate():
@@ -86,11 +126,13 @@ def test_resumed_runs_show_as_done_but_are_not_in_the_rate():
   progress = _progress(clock, done_runs=4)
   assert (progress.done, progress.total) == (400, 800)
   _start(progress)
+  progress.add(60, 0, 'a')  # The episodes job a's checkpoint holds.
   assert progress.eta() is None  # Nothing done now yet.
-  clock.now += 50
-  progress.add(100, 0, 'a')
-  # 100 episodes in 50 s (not 500): 300 left at 2 a second, 150 s.
-  assert progress.eta() == pytest.approx(150.0)
+  clock.now += 20
+  progress.add(40, 0, 'a')
+  # 40 episodes in 20 s (not 100): 100 left at 2 a second, 50 s; b, alike
+  # (200 at 2 a second), 100 s.
+  assert progress.eta() == pytest.approx(100.0)
   assert progress.line().startswith('episodes:  62% 500/800 ep')
 
 
@@ -154,7 +196,7 @@ def test_finished_lines_go_to_stdout_and_the_plain_lines_to_the_file(capsys):
   out = io.StringIO()
   progress = _progress(clock, file=out)
   clock.now += 23
-  progress.job_done(JOBS[0], 'finished a in 23 s')
+  progress.job_done(JOBS[0], 'finished a in 23 s', 23.0)
   progress.close()
   assert capsys.readouterr().out == 'finished a in 23 s\n'
   assert out.getvalue().splitlines() == [
@@ -186,8 +228,10 @@ def test_a_file_gets_a_few_lines_not_a_redraw_per_event(capsys):
   assert len(text) < 1000
   assert '\r' not in text
   assert lines[0] == 'episodes:   0% 0/400 ep [00:00, eta ?]'
-  # The ETA as soon as it is known (SETTLE s in), not a minute later.
-  assert ' ep [00:10, success 0.25, eta 0' in lines[1], text
+  # The ETA as soon as it is measured (`eta.GROUND` s after job a's first
+  # episodes), not a minute later: a at 4 every 3 s, 176 left in 132 s; b
+  # alike, 150 s.
+  assert ' ep [00:15, success 0.25, eta 02:30]' in lines[1], text
   assert lines[-1].startswith('episodes: ')
 
 
@@ -222,11 +266,14 @@ def test_the_bar_shows_the_eta_and_is_not_redrawn_per_event():
   screen = Tty()
   progress = progress_lib.Progress(JOBS, 100, file=screen, clock=clock)
   _start(progress)
-  clock.now += 10
-  for _ in range(200):
+  clock.now += 1
+  for _ in range(100):
     progress.add(1, 1, 'a')
-  # 200 in 10 s: 20 a second, 200 left, 10 s.
-  assert 'eta 00:10' in progress.bar.postfix
+  clock.now += 20
+  for _ in range(100):
+    progress.add(1, 1, 'a')
+  # a: all its 200, in the 21 s since it started; b, alike: 21 s.
+  assert 'eta 00:21' in progress.bar.postfix
   progress.close()
   # Redrawn at most every half second, whatever the events: far fewer
   # redraws than the 200 events (however slowly this machine runs them,
@@ -249,11 +296,11 @@ def test_a_ray_task_sends_its_events_summed_every_few_seconds():
   clock = Clock()
   queue = FakeQueue()
   batched = progress_lib.Batched(queue, interval=2.0, clock=clock)
-  batched.put(('a', 3, 1))  # The first at once: the ETA comes early.
+  batched.put(('a', 3, 1, 30))  # The first at once: the ETA comes early.
   for _ in range(10):
     clock.now += 0.5
-    batched.put(('a', 2, 1))
-  assert queue.items == [('a', 3, 1), ('a', 8, 4), ('a', 8, 4)]
+    batched.put(('a', 2, 1, 20))
+  assert queue.items == [('a', 3, 1, 30), ('a', 8, 4, 80), ('a', 8, 4, 80)]
 
 
 def test_a_ray_task_goes_on_when_the_queue_is_gone():
@@ -264,10 +311,6 @@ def test_a_ray_task_goes_on_when_the_queue_is_gone():
       raise RuntimeError('actor died')
 
   batched = progress_lib.Batched(Gone(), clock=Clock())
-  batched.put(('a', 3, 1))  # Does not raise.
+  batched.put(('a', 3, 1, None))  # Does not raise.
 
 
-def test_eta_seconds():
-  assert progress_lib.eta_seconds(30.0, 0, 400) is None
-  assert progress_lib.eta_seconds(30.0, 100, 400) == pytest.approx(90.0)
-  assert progress_lib.eta_seconds(30.0, 400, 400) == 0.0

@@ -15,7 +15,6 @@ import baselines
 from hetero_suite import goals
 from hetero_suite import headless
 from launch.scoring import compare
-from launch.sweep import progress
 from launch import report as report_cmd
 from launch.scoring import report
 from launch.scoring import inputs as inputs_lib
@@ -89,13 +88,6 @@ def test_like_for_like_command_trains_ppo_beside_the_runs():
   assert compare.like_for_like(None, 'wd').startswith(
       'python -m launch.run --config=<your config> --config.methods=ppo '
       '--config.num_seeds=5 --workdir=wd')
-
-
-def test_eta_comes_from_the_finished_jobs_cost():
-  assert progress.eta_seconds(30.0, 0.0, 10.0) is None  # Nothing finished.
-  # A quarter of the cost in 30 s: the other three quarters in 90 s.
-  assert progress.eta_seconds(30.0, 2.5, 10.0) == pytest.approx(90.0)
-  assert progress.eta_seconds(30.0, 10.0, 10.0) == 0.0
 
 
 def _entry(method, per_run, label=None, selection=None):

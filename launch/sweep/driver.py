@@ -15,6 +15,7 @@ import shlex
 import sys
 import time
 
+from launch.sweep import costs
 from launch.sweep import evaluation
 from launch.sweep import executors
 from launch.sweep import experiment as experiment_lib
@@ -239,7 +240,10 @@ def _train(experiment, workdir, plain, launcher, store, running):
   progress = progress_lib.Progress(
       jobs, config.episodes, done_runs=done,
       heartbeat=lambda: workdir_lib.heartbeat(workdir),
-      heartbeat_seconds=workdir_lib.HEARTBEAT_SECONDS)
+      heartbeat_seconds=workdir_lib.HEARTBEAT_SECONDS,
+      priors=costs.priors(jobs, config.episodes, config.protocol),
+      workers=config.num_workers if launcher == 'local' else None,
+      steps=costs.steps(jobs, config.episodes, config.protocol))
   running['progress'] = progress
   ended = []
 
@@ -248,7 +252,8 @@ def _train(experiment, workdir, plain, launcher, store, running):
     resume.remove(store, job)  # The result holds it all now.
     ended.append(job)
     progress.job_done(job, f'finished {job.key} in '
-                      f'{record["wall_seconds"]:.0f} s')
+                      f'{record["wall_seconds"]:.0f} s',
+                      record['wall_seconds'])
     if len(ended) < len(jobs):
       _partial_report(workdir, f'{len(ended)} of {len(jobs)} jobs of the '
                       'running sweep done')

@@ -100,8 +100,8 @@ def run_in_process(jobs, config, metrics_path, progress, finished,
   class _Direct:  # The progress queue of in-process jobs.
 
     def put(self, item):
-      key, episodes, successes = item
-      progress.add(episodes, successes, key)
+      key, episodes, successes, steps = item
+      progress.add(episodes, successes, key, steps)
 
   for job in jobs:
     record, checkpoint = result(job, lambda job=job: jobs_lib.run_job(
@@ -178,8 +178,8 @@ def run_local(jobs, config, metrics_path, progress, finished, num_workers,
           pending, timeout=0.25,
           return_when=concurrent.futures.FIRST_COMPLETED)
       while not queue.empty():
-        key, episodes, successes = queue.get()
-        progress.add(episodes, successes, key)
+        key, episodes, successes, steps = queue.get()
+        progress.add(episodes, successes, key, steps)
       progress.tick()
       for future in done:
         job = futures[future]

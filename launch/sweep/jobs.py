@@ -159,8 +159,9 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
       workdir, where, with `config['tensorboard']`, the runs' TensorBoard
       events go (`tensorboard/`); without it the job writes none (a Ray
       task).
-    progress: optional queue; gets `(job.key, 0, 0)` as training starts
-      and `(job.key, episodes, successes)` as learning episodes end.
+    progress: optional queue; gets `(job.key, 0, 0, 0)` as training
+      starts and `(job.key, episodes, successes, steps)` as learning
+      episodes end (steps: their control steps, None where unknown).
     num_threads: optional torch intra-op threads (1 when workers share the
       cores).
     store: where the job's mid-job checkpoints go, every
@@ -183,7 +184,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
   # one selection per update, option-choice counts for PTF).
   updates = {'episodes_done': [], 'selection': []}
   # Learning episodes and successes so far, for the stop message.
-  tally = {'episodes': 0, 'successes': 0}
+  tally = {'episodes': 0, 'successes': 0, 'steps': 0}
   checkpoints = resume.Checkpoints.of(job, config, store, agent, venv,
                                       code_version(job, config))
   saved = checkpoints.restore() if checkpoints else None
@@ -228,13 +229,16 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
     if board is not None:
       board.update(metrics, episodes_done)
 
-  def on_episodes(runs, returns, success):
+  def on_episodes(runs, returns, success, lengths=None):
+    steps = None if lengths is None else int(lengths.sum())
     tally['episodes'] += len(runs)
     tally['successes'] += int(success.sum())
+    if steps is not None and tally.get('steps') is not None:
+      tally['steps'] += steps
     if board is not None:
       board.episodes(runs, returns, success)
     if progress is not None:
-      progress.put((job.key, len(runs), int(success.sum())))
+      progress.put((job.key, len(runs), int(success.sum()), steps))
 
   def on_checkpoint(loop_state):
     if checkpoints.due():
@@ -247,9 +251,10 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
 
   if progress is not None:
     # The ETA's rate runs from the first job's start, not the workers'.
-    progress.put((job.key, 0, 0))
+    progress.put((job.key, 0, 0, 0))
     if saved is not None:
-      progress.put((job.key, tally['episodes'], tally['successes']))
+      progress.put((job.key, tally['episodes'], tally['successes'],
+                    tally.get('steps')))
   try:
     log = loop.train(agent, venv, len(job.seeds), config['episodes'],
                      on_update=on_update, on_episodes=on_episodes,

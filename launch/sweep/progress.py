@@ -3,20 +3,15 @@
 The executors feed `Progress` the learning episodes of the running jobs as
 they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray
 task's through `Batched`, every few seconds), each finished job
-(`job_done`), and a `tick` now and then while they wait. The ETA is the
-episodes left at the rate of the episodes done since the first job started
-training (its `(key, 0, 0)` event; the workers' start-up before it would
-weigh on the rate as if it were training): with several workers that rate
-holds the parallelism, and it is known `SETTLE` s after the first start.
-Runs a resumed workdir already holds count in the bar but not in the rate
-(they were not made now). The live success is each running job's own, over
-its last episode events (`success 0.53 / 0.41`, in the order the jobs
-started), or, between jobs, the last finished job's: a blend of jobs
-would jump whenever a fresh job starts at 0.
-
-The rate is a rough one early on (the first episodes run to the time limit
-and later ones end at the goal, so it over-estimates at first) and turns
-optimistic at the end of a sweep whose last job runs alone on one worker.
+(`job_done`), and a `tick` now and then while they wait. The ETA comes from
+`launch.sweep.eta`: each job's prior cost from the references, this
+machine's speed from the running jobs' own rates, and the schedule of the
+jobs left over the workers; `eta ~` until a job has been measured here.
+Runs a resumed workdir already holds count in the bar, not in any rate. The
+live success is each running job's own, over its last episode events
+(`success 0.53 / 0.41`, in the order the jobs started), or, between jobs,
+the last finished job's: a blend of jobs would jump whenever a fresh job
+starts at 0.
 
 Where stderr is a terminal the bar is redrawn in place; elsewhere (a file, a
 batch scheduler's log) a redraw per event would fill the file with hundreds
@@ -31,36 +26,19 @@ import time
 
 import tqdm
 
+from launch.sweep import eta as eta_lib
+
 _FORMAT = ('{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} ep '
            '[{elapsed}{postfix}]')
 
 # Seconds between the plain lines written where stderr is not a terminal.
 PLAIN_INTERVAL = 60.0
-# Seconds of training before an ETA is shown: the rate of the first few
-# episodes (one run that reached the goal at once) says next to nothing.
-SETTLE = 10.0
 # Seconds between the bar's redraws on a terminal (and at least between
 # those `tick` forces while no episode ends, so the elapsed time moves).
 _BAR_INTERVAL = 0.5
 _TICK_INTERVAL = 1.0
 # Episode events the live success rate is taken over.
 _SUCCESS_WINDOW = 50
-
-
-def eta_seconds(elapsed, done, total):
-  """Seconds left if the rest of `total` goes at the rate `done` went.
-
-  Args:
-    elapsed: seconds spent on `done`.
-    done: the work done in `elapsed` (episodes, or any other measure).
-    total: all the work, `done` included.
-
-  Returns:
-    None while nothing is done (no rate to go by).
-  """
-  if done <= 0:
-    return None
-  return elapsed * max(total - done, 0.0) / done
 
 
 def _is_terminal(stream):
@@ -82,7 +60,8 @@ class Progress:
 
   def __init__(self, jobs, episodes, done_runs=0, file=None, plain=None,
                clock=time.monotonic, interval=PLAIN_INTERVAL, heartbeat=None,
-               heartbeat_seconds=10.0):
+               heartbeat_seconds=10.0, priors=None, workers=None,
+               steps=None):
     """Shows the start of the progress of `jobs`.
 
     Args:
@@ -98,6 +77,13 @@ class Progress:
       interval: seconds between plain lines.
       heartbeat: optional; called at most every `heartbeat_seconds` while
         the jobs run (the driver marks its launch alive with it).
+      priors: {job key: its prior seconds} (`launch.sweep.costs.priors`);
+        without them the ETA waits for a job's own rate.
+      workers: jobs that run at once; None: as many as have been seen.
+      steps: {job key: its control steps} (`launch.sweep.costs.steps`):
+        a job with them is timed by its steps, whose rate holds through a
+        job (a job's first episodes run to the time limit, its last end
+        early at the goal), others by their episodes.
     """
     self._file = sys.stderr if file is None else file
     self._plain = not _is_terminal(self._file) if plain is None else plain
@@ -116,12 +102,18 @@ class Progress:
     self._initial = done_runs * episodes
     self.total = self._initial + sum(self._expected.values())
     self.done = self._initial
+    # What the ETA times each job by: its steps where known, else episodes.
+    self._work_total = {k: (steps or {}).get(k) or self._expected[k]
+                        for k in self._expected}
+    self._by_steps = {k for k in self._expected if (steps or {}).get(k)}
+    self._work = dict.fromkeys(self._expected, 0.0)
+    self._eta = eta_lib.Estimator(self._work_total, priors or {}, workers)
+    self._methods = {job.key: getattr(job, 'method', job.key) for job in jobs}
     # Each job's last episode events, for its live success: one figure per
     # job (a blend of jobs jumps whenever one starts).
     self._recent = {}
     self._last_done = None  # The job that finished last.
     self._start = clock()
-    self._rate_start = None  # When the first job started training.
     self._last_line = None  # When the last plain line was written,
     self._line_done = None  # and the episodes it showed.
     self._last_tick = self._start
@@ -141,15 +133,22 @@ class Progress:
     return self._clock() - self._start
 
   def eta(self):
-    """Seconds left at the rate of the episodes done since the first job
-    started; None before the first episode or `SETTLE` seconds."""
-    if self._rate_start is None:
-      return None
-    elapsed = self._clock() - self._rate_start
-    if elapsed < SETTLE:
-      return None
-    return eta_seconds(elapsed, self.done - self._initial,
-                       self.total - self._initial)
+    """Seconds left (`launch.sweep.eta`); None while nothing is known."""
+    return self.eta_estimate()[0]
+
+  def eta_estimate(self):
+    """`(seconds left or None, grounded)`: grounded once a job has been
+    measured on this machine, not on the priors alone."""
+    return self._eta.eta(self._clock(), self._methods.get)
+
+  def eta_text(self):
+    """`eta 12:30`, `eta ~12:30` while it rests on the priors alone, or
+    `eta ?`."""
+    seconds, grounded = self.eta_estimate()
+    if seconds is None:
+      return 'eta ?'
+    return ('eta ' + ('' if grounded else '~')
+            + tqdm.tqdm.format_interval(seconds))
 
   def success(self, key=None):
     """Job `key`'s success rate over its last episodes (None before any);
@@ -170,9 +169,7 @@ class Progress:
     rates = self.success()
     if rates:
       parts.append('success ' + ' / '.join(f'{r:.2f}' for r in rates))
-    eta = self.eta()
-    parts.append('eta ' + ('?' if eta is None else
-                           tqdm.tqdm.format_interval(eta)))
+    parts.append(self.eta_text())
     return ', '.join(parts)
 
   def line(self):
@@ -190,36 +187,37 @@ class Progress:
     self._line_done = self.done
 
   def _maybe_write_line(self):
-    """A plain line if one is due: the first with an ETA, or `interval`
-    seconds after the last."""
-    first_eta = not self._eta_shown and self.eta() is not None
+    """A plain line if one is due: the first with an ETA measured here, or
+    `interval` seconds after the last."""
+    first_eta = not self._eta_shown and self.eta_estimate()[1]
     if first_eta or self._clock() - self._last_line >= self._interval:
       self._eta_shown = self._eta_shown or first_eta
       self._write_line()
 
-  def add(self, episodes, successes, key=None):
+  def add(self, episodes, successes, key=None, steps=None):
     """`episodes` learning episodes of job `key` ended, `successes` of them
-    at the goal.
+    at the goal, in `steps` control steps (None: not known).
 
     A job's episodes are counted up to its number of them: an event that
-    comes after its job was done (a queue drained late) adds nothing. The
-    first event starts the rate's clock (a job's first, `(key, 0, 0)`,
-    comes as it starts training; a first one with episodes, from a job
-    that sent no start, falls back on the sweep's start). A job's second
-    start means that it started again (a Ray task retried after its
-    worker was lost): its episodes count afresh, from those its
-    checkpoint holds, which its next event brings.
+    comes after its job was done (a queue drained late) adds nothing. A
+    job's first event, `(key, 0, 0)`, comes as it starts training (one
+    with episodes, from a job that sent no start, dates its start to the
+    sweep's). A job's second start means that it started again (a Ray task
+    retried after its worker was lost): its episodes count afresh, from
+    those its checkpoint holds, which its next event brings.
     """
-    if self._rate_start is None:
-      self._rate_start = self._clock() if episodes == 0 else self._start
     self._beat()
-    if episodes == 0 and key in self._expected:
+    if key in self._expected and (episodes == 0 or key not in self._started):
       if key in self._started:
         self._uncount(key)
       self._started.add(key)
+      self._eta.start(key, self._clock() if episodes == 0 else self._start)
     if key in self._expected:
       episodes = min(episodes, self._expected[key] - self._reported[key])
       self._reported[key] += episodes
+      if episodes > 0:  # From its first episodes (a resumed job's, those
+        # its checkpoint holds, which were not made now) on.
+        self._count_work(key, episodes, steps)
     if episodes <= 0:
       return
     self.done += episodes
@@ -245,8 +243,23 @@ class Progress:
     done (those a stop cuts short)."""
     return {k: self._reported[k] for k in self._started - self._finished}
 
+  def _count_work(self, key, episodes, steps):
+    if key not in self._by_steps:
+      self._work[key] = self._reported[key]
+    else:
+      total = self._work_total[key]
+      if steps is None:  # Unknown: at the job's steps per episode.
+        steps = episodes * total / self._expected[key]
+      self._work[key] += steps
+      if self._reported[key] < self._expected[key]:
+        # Its steps are known only roughly: a job with episodes left is
+        # never done by them.
+        self._work[key] = min(self._work[key], 0.995 * total)
+    self._eta.count(key, self._work[key], self._clock())
+
   def _uncount(self, key):
     self._recent.pop(key, None)
+    self._work[key] = 0.0
     lost, self._reported[key] = self._reported[key], 0
     self.done -= lost
     if self.bar is not None:
@@ -265,12 +278,12 @@ class Progress:
     else:
       self.bar.set_postfix_str(self._postfix(), refresh=True)
 
-  def job_done(self, job, message):
+  def job_done(self, job, message, seconds=None):
     """Counts all of `job`'s episodes as done (those its events did not
-    bring yet) and prints `message` to stdout (above the bar)."""
-    if self._rate_start is None:  # No event came: the sweep's start.
-      self._rate_start = self._start
+    bring yet), its `seconds` of wall time in this machine's speed, and
+    prints `message` to stdout (above the bar)."""
     self._finished.add(job.key)
+    self._eta.finish(job.key, seconds)
     self._last_done = job.key
     missing = self._expected.get(job.key, 0) - self._reported.get(job.key, 0)
     if missing > 0:
@@ -310,21 +323,24 @@ class Batched:
     self._interval = interval
     self._clock = clock
     self._key = None
-    self._episodes = self._successes = 0
+    self._episodes = self._successes = self._steps = 0
     self._sent = None  # When the last batch was sent.
 
   def put(self, item):
-    """Takes `(job key, episodes, successes)`, as `run_job` puts them."""
-    self._key, episodes, successes = item
+    """Takes `(job key, episodes, successes, steps)`, as `run_job` puts
+    them (steps None where unknown: the batch's are then unknown too)."""
+    self._key, episodes, successes, steps = item
     self._episodes += episodes
     self._successes += successes
+    self._steps = (None if steps is None or self._steps is None
+                   else self._steps + steps)
     now = self._clock()
     if self._sent is not None and now - self._sent < self._interval:
       return
     self._sent = now
     try:
       self._queue.put_nowait_batch(
-          [(self._key, self._episodes, self._successes)])
+          [(self._key, self._episodes, self._successes, self._steps)])
     except Exception:  # pylint: disable=broad-except
       return  # The driver is gone or going: no reason to fail the job.
-    self._episodes = self._successes = 0
+    self._episodes = self._successes = self._steps = 0

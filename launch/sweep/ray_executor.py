@@ -160,8 +160,9 @@ def run_ray(jobs, config, progress, finished, store=None, max_retries=3):
       done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
       waiting = queue.size()
       if waiting:
-        for key, episodes, successes in queue.get_nowait_batch(waiting):
-          progress.add(episodes, successes, key)
+        for key, episodes, successes, steps in queue.get_nowait_batch(
+            waiting):
+          progress.add(episodes, successes, key, steps)
       progress.tick()
       for ref in done:
         job = refs[ref]
