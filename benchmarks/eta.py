@@ -32,6 +32,9 @@ def _open(path, mode='rt'):
 
 def record(path, argv):
   """Runs `launch.run` with `argv`, writing its timeline to `path`."""
+  # Before launch.run is imported: it keeps the command line it was given
+  # for the workdir's records.
+  sys.argv = ['launch.run'] + list(argv)
   from absl import app  # pylint: disable=import-outside-toplevel
   from launch import run  # pylint: disable=import-outside-toplevel
   from launch.sweep import progress as progress_lib  # pylint: disable=import-outside-toplevel
@@ -82,7 +85,6 @@ def record(path, argv):
     return done(self, job, message, seconds)
 
   cls.__init__, cls.add, cls.job_done = patched_init, patched_add, patched_done
-  sys.argv = ['launch.run'] + list(argv)
   try:
     app.run(run.main, flags_parser=run._parse_flags)  # pylint: disable=protected-access
   finally:
