@@ -10,6 +10,7 @@ import pytest
 
 from launch.sweep import eta
 from launch.sweep import progress as progress_lib
+from launch.sweep import ray_executor
 
 Job = collections.namedtuple('Job', 'key seeds')
 
@@ -295,7 +296,7 @@ class FakeQueue:
 def test_a_ray_task_sends_its_events_summed_every_few_seconds():
   clock = Clock()
   queue = FakeQueue()
-  batched = progress_lib.Batched(queue, interval=2.0, clock=clock)
+  batched = ray_executor.Batched(queue, interval=2.0, clock=clock)
   batched.put(('a', 3, 1, 30))  # The first at once: the ETA comes early.
   for _ in range(10):
     clock.now += 0.5
@@ -310,7 +311,7 @@ def test_a_ray_task_goes_on_when_the_queue_is_gone():
     def put_nowait_batch(self, items):
       raise RuntimeError('actor died')
 
-  batched = progress_lib.Batched(Gone(), clock=Clock())
+  batched = ray_executor.Batched(Gone(), clock=Clock())
   batched.put(('a', 3, 1, None))  # Does not raise.
 
 

@@ -2,7 +2,7 @@
 
 The executors feed `Progress` the learning episodes of the running jobs as
 they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray
-task's through `Batched`, every few seconds), each finished job
+task's through `launch.sweep.ray_executor.Batched`, every few seconds), each finished job
 (`job_done`), and a `tick` now and then while they wait. The ETA comes from
 `launch.sweep.eta`: each job's prior cost from the references, this
 machine's speed from the running jobs' own rates, and the schedule of the
@@ -307,40 +307,3 @@ class Progress:
       self.bar.set_postfix_str(self._postfix(), refresh=False)
       self.bar.close()
 
-
-class Batched:
-  """A progress queue for a job far from the driver (a Ray task): sums its
-  events and puts them to `queue` (with `put_nowait_batch`, as Ray's queue
-  actor has) at most every `interval` seconds, the first at once; one
-  remote call per event would cost the job a round trip every few episodes.
-
-  The last events may never be sent (nothing tells it its job ended):
-  `Progress.job_done` counts them when the job's result comes.
-  """
-
-  def __init__(self, queue, interval=2.0, clock=time.monotonic):
-    self._queue = queue
-    self._interval = interval
-    self._clock = clock
-    self._key = None
-    self._episodes = self._successes = self._steps = 0
-    self._sent = None  # When the last batch was sent.
-
-  def put(self, item):
-    """Takes `(job key, episodes, successes, steps)`, as `run_job` puts
-    them (steps None where unknown: the batch's are then unknown too)."""
-    self._key, episodes, successes, steps = item
-    self._episodes += episodes
-    self._successes += successes
-    self._steps = (None if steps is None or self._steps is None
-                   else self._steps + steps)
-    now = self._clock()
-    if self._sent is not None and now - self._sent < self._interval:
-      return
-    self._sent = now
-    try:
-      self._queue.put_nowait_batch(
-          [(self._key, self._episodes, self._successes, self._steps)])
-    except Exception:  # pylint: disable=broad-except
-      return  # The driver is gone or going: no reason to fail the job.
-    self._episodes = self._successes = self._steps = 0

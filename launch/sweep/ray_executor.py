@@ -15,7 +15,6 @@ import time
 
 from launch.sweep import executors
 from launch.sweep import jobs as jobs_lib
-from launch.sweep import progress as progress_lib
 
 
 def _import_ray():
@@ -153,7 +152,7 @@ def run_ray(jobs, config, progress, finished, store=None, max_retries=3):
   try:
     remote = ray.remote(num_cpus=1, max_retries=max_retries,
                         retry_exceptions=False)(jobs_lib.run_job)
-    refs = {remote.remote(job, config, None, progress_lib.Batched(queue), 1,
+    refs = {remote.remote(job, config, None, Batched(queue), 1,
                           store=store): job for job in jobs}
     pending = list(refs)
     while pending:
@@ -173,3 +172,41 @@ def run_ray(jobs, config, progress, finished, store=None, max_retries=3):
       queue.shutdown(force=True)
     except Exception:  # pylint: disable=broad-except
       pass  # Ray going down already takes the actor with it.
+
+
+class Batched:
+  """A progress queue for a job far from the driver (a Ray task): sums its
+  events and puts them to `queue` (with `put_nowait_batch`, as Ray's queue
+  actor has) at most every `interval` seconds, the first at once; one
+  remote call per event would cost the job a round trip every few episodes.
+
+  The last events may never be sent (nothing tells it its job ended):
+  `Progress.job_done` counts them when the job's result comes.
+  """
+
+  def __init__(self, queue, interval=2.0, clock=time.monotonic):
+    self._queue = queue
+    self._interval = interval
+    self._clock = clock
+    self._key = None
+    self._episodes = self._successes = self._steps = 0
+    self._sent = None  # When the last batch was sent.
+
+  def put(self, item):
+    """Takes `(job key, episodes, successes, steps)`, as `run_job` puts
+    them (steps None where unknown: the batch's are then unknown too)."""
+    self._key, episodes, successes, steps = item
+    self._episodes += episodes
+    self._successes += successes
+    self._steps = (None if steps is None or self._steps is None
+                   else self._steps + steps)
+    now = self._clock()
+    if self._sent is not None and now - self._sent < self._interval:
+      return
+    self._sent = now
+    try:
+      self._queue.put_nowait_batch(
+          [(self._key, self._episodes, self._successes, self._steps)])
+    except Exception:  # pylint: disable=broad-except
+      return  # The driver is gone or going: no reason to fail the job.
+    self._episodes = self._successes = self._steps = 0
