@@ -233,8 +233,10 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
     steps = None if lengths is None else int(lengths.sum())
     tally['episodes'] += len(runs)
     tally['successes'] += int(success.sum())
-    if steps is not None and tally.get('steps') is not None:
-      tally['steps'] += steps
+    # The steps so far, for a resumed job's ETA: None once one event's are
+    # unknown (and in a checkpoint from before they were kept).
+    tally['steps'] = (None if steps is None or tally.get('steps') is None
+                      else tally['steps'] + steps)
     if board is not None:
       board.episodes(runs, returns, success)
     if progress is not None:

@@ -1,12 +1,14 @@
 """The progress of a sweep: learning episodes, live success, and an ETA.
 
 The executors feed `Progress` the learning episodes of the running jobs as
-they end (`add`, from `launch.sweep.jobs.run_job`'s progress queue; a Ray
-task's through `launch.sweep.ray_executor.Batched`, every few seconds), each finished job
+they end, with their control steps (`add`, from
+`launch.sweep.jobs.run_job`'s progress queue; a Ray task's through
+`launch.sweep.ray_executor.Batched`, every few seconds), each finished job
 (`job_done`), and a `tick` now and then while they wait. The ETA comes from
-`launch.sweep.eta`: each job's prior cost from the references, this
-machine's speed from the running jobs' own rates, and the schedule of the
-jobs left over the workers; `eta ~` until a job has been measured here.
+`launch.sweep.eta`: each job's prior cost from the references
+(`launch.sweep.costs`), this machine's speed from the jobs measured here,
+and the schedule of the jobs left over the workers; `eta ~` until a job
+has been measured here.
 Runs a resumed workdir already holds count in the bar, not in any rate. The
 live success is each running job's own, over its last episode events
 (`success 0.53 / 0.41`, in the order the jobs started), or, between jobs,
