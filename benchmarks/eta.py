@@ -13,7 +13,7 @@ fact left until the last job ended, and the worst error from the first
 minute on. A killed launch has no end of its own: `--truth` gives the
 seconds its sweep would have taken (an uninterrupted one's). The replay
 computes the priors afresh, so a recorded timeline tests today's ETA
-(tests/test_eta.py replays one of the main job's).
+(tests/test_eta.py replays three of the main job's).
 """
 
 import gzip
@@ -52,9 +52,10 @@ def record(path, argv):
     out.flush()
 
   def flush(key):
+    # Stamped when written, so that the file's times never go back.
     if key in pending:
-      e, s, steps, _, t = pending.pop(key)
-      write({'t': t, 'key': key, 'episodes': e, 'successes': s,
+      e, s, steps, _, _ = pending.pop(key)
+      write({'t': now(), 'key': key, 'episodes': e, 'successes': s,
              'steps': steps})
 
   def patched_init(self, jobs, episodes, *args, **kwargs):
@@ -62,6 +63,7 @@ def record(path, argv):
            'done_runs': kwargs.get('done_runs', 0),
            'workers': kwargs.get('workers'),
            'protocol': run._CONFIG.value.protocol,  # pylint: disable=protected-access
+           'time_limit': run._CONFIG.value.time_limit,  # pylint: disable=protected-access
            'jobs': [{'key': j.key, 'target': j.target, 'method': j.method,
                      'seeds': list(j.seeds)} for j in jobs]})
     init(self, jobs, episodes, *args, **kwargs)
@@ -88,6 +90,8 @@ def record(path, argv):
   try:
     app.run(run.main, flags_parser=run._parse_flags)  # pylint: disable=protected-access
   finally:
+    for key in list(pending):
+      flush(key)
     write({'t': now(), 'exit': True})
     out.close()
 
@@ -135,7 +139,8 @@ def replay(header, events, every=10.0, truth=None):
       file=io.StringIO(), plain=True, clock=clock,
       priors=costs.priors(jobs, header['episodes'], header['protocol']),
       workers=header.get('workers'),
-      steps=costs.steps(jobs, header['episodes'], header['protocol']))
+      steps=costs.steps(jobs, header['episodes'], header['protocol'],
+                        header.get('time_limit', 2.0)))
   dones = [e['t'] for e in events if 'done' in e]
   if truth is None:
     if len(dones) < len(jobs):

@@ -32,6 +32,19 @@ def test_a_method_without_a_cell_costs_ppo_times_its_cost_ratio():
       61.0 / 20000 * 0.9005 * 5 * 200)
 
 
+def test_a_jobs_steps_come_only_from_a_cell_of_its_budget():
+  # PPO on insert4/g: 1,724,816 steps for 20 runs x 1000 episodes of 2 s;
+  # 5 runs of the same are a quarter. With another budget or time limit
+  # the steps per episode differ (they shorten as a run learns): none.
+  job = experiment.Job('insert4/g', 'ppo', (0, 1, 2, 3, 4))
+  assert costs.prior_steps(job, 1000, 'paper', 2.0) == pytest.approx(
+      1724816 / 4)
+  assert costs.prior_steps(job, 100, 'paper', 2.0) is None
+  assert costs.prior_steps(job, 1000, 'paper', 3.0) is None
+  assert costs.steps([job], 1000, 'paper', 2.0) == {
+      job.key: pytest.approx(1724816 / 4)}
+
+
 def test_a_method_unknown_to_the_references_gets_the_rough_cost():
   # A plug-in: `Job.estimated_cost` at the references' seconds per unit of
   # it; a job twice as long costs twice as much.
@@ -151,6 +164,15 @@ def test_a_resumed_job_rates_from_its_first_count_not_from_zero(no_lag):
   estimator.count('a', 600, 0.1)  # The episodes its checkpoint holds.
   estimator.count('a', 700, 20.1)  # 100 made in 20 s: 5 a second.
   assert estimator.eta(20.1) == (pytest.approx(60.0), True)
+
+
+def test_without_a_worker_count_the_eta_waits_for_the_first_start():
+  # A Ray cluster: how many jobs run at once is seen as they start.
+  estimator = eta.Estimator({'a': 1000, 'b': 1000}, {'a': 10.0, 'b': 10.0})
+  assert estimator.eta(0.0) == (None, False)
+  estimator.start('a', 0.0)
+  estimator.start('b', 0.0)
+  assert estimator.eta(0.0) == (10.0, False)
 
 
 def test_without_priors_the_eta_waits_for_a_measure(no_lag):

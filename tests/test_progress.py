@@ -49,7 +49,7 @@ def _progress(clock, done_runs=0, file=None, plain=True):
 
 
 def _start(progress):
-  """Both jobs start training, as `run_job` says: `(key, 0, 0)`."""
+  """Both jobs start training, as `run_job` says: `(key, 0, 0, 0)`."""
   progress.add(0, 0, 'a')
   progress.add(0, 0, 'b')
 
@@ -116,9 +116,24 @@ def test_a_job_with_known_steps_is_timed_by_them():
   # Steps not known (an old checkpoint's) count at its steps per episode.
   progress.add(10, 0, 'a', None)
   assert progress._work['a'] == pytest.approx(2100 + 10 * 10000 / 200)
-  # A job with episodes left is never done by its steps alone.
+  # More steps than its prior with episodes left: timed by its episodes
+  # from then on (its rate afresh: the ETA waits for it, as a job without
+  # a prior does).
   progress.add(10, 0, 'a', 10 ** 6)
-  assert progress._work['a'] == pytest.approx(0.995 * 10000)
+  assert progress._work['a'] == 70
+  clock.now += 20
+  progress.add(20, 0, 'a', 1000)
+  assert progress.eta() == pytest.approx((200 - 90) / 1.0)
+
+
+def test_a_job_timed_by_steps_is_done_at_its_last_episode():
+  clock = Clock()
+  progress = progress_lib.Progress(
+      JOBS, 100, file=io.StringIO(), plain=True, clock=clock,
+      steps={'a': 10000, 'b': 10000})
+  _start(progress)
+  progress.add(200, 0, 'a', 9000)  # Fewer steps than its prior: done.
+  assert progress._work['a'] == 10000
 
 
 def test_resumed_runs_show_as_done_but_are_not_in_the_rate():
@@ -273,8 +288,12 @@ def test_the_bar_shows_the_eta_and_is_not_redrawn_per_event():
   clock.now += 20
   for _ in range(100):
     progress.add(1, 1, 'a')
-  # a: all its 200, in the 21 s since it started; b, alike: 21 s.
-  assert 'eta 00:21' in progress.bar.postfix
+  # Per event the bar reuses the ETA of the last half second; a tick
+  # brings it up to date: a has all its 200, in the 22 s since it started;
+  # b, alike, 22 s.
+  clock.now += 1
+  progress.tick()
+  assert 'eta 00:22' in progress.bar.postfix
   progress.close()
   # Redrawn at most every half second, whatever the events: far fewer
   # redraws than the 200 events (however slowly this machine runs them,

@@ -40,7 +40,10 @@ def _reference_cells():
         key = (c['target'], c['method'], c.get('protocol'))
         cells.setdefault(key, []).append(c['wall_seconds'] / runs)
       if runs and c.get('env_steps'):
-        key = (c['target'], c['method'], c.get('protocol'))
+        # Only a cell of the same budget and time limit knows a job's steps
+        # (the episodes that end at the goal shorten as it learns).
+        key = (c['target'], c['method'], c.get('protocol'), c['episodes'],
+               c.get('time_limit'))
         steps.setdefault(key, []).append(c['env_steps'] / runs)
   ratios = {}
   path = os.path.join(_BASELINES, 'cost', 'cost.json')
@@ -52,10 +55,11 @@ def _reference_cells():
   return cells, ratios, steps
 
 
-def _cell(target, method, protocol, of=0):
-  """The median of the cells' seconds (of=0) or steps (of=2) per
-  run-episode; None without a cell."""
-  found = _reference_cells()[of].get((target, method, protocol))
+def _cell(target, method, protocol, of=0, *budget):
+  """The median of the cells' seconds (of=0) or steps (of=2, keyed by the
+  `budget`, episodes and time limit, too) per run-episode; None without a
+  cell."""
+  found = _reference_cells()[of].get((target, method, protocol) + budget)
   return statistics.median(found) if found else None
 
 
@@ -112,12 +116,14 @@ def prior_seconds(job, episodes, protocol):
   return per_run_episode * len(job.seeds) * episodes
 
 
-def prior_steps(job, episodes, protocol):
-  """`job`'s control steps, from its reference cell (the episodes that end
-  at the goal are shorter: a job's steps are known only from a run of it);
-  None without one."""
+def prior_steps(job, episodes, protocol, time_limit):
+  """`job`'s control steps, from its reference cell of the same episodes
+  and time limit (the episodes that end at the goal shorten as it learns:
+  a job's steps are known only from a run of it like it); None without
+  one."""
   per_run_episode = _cell(getattr(job, 'target', None),
-                          getattr(job, 'method', None), protocol, of=2)
+                          getattr(job, 'method', None), protocol, 2,
+                          episodes, time_limit)
   if per_run_episode is None:
     return None
   return per_run_episode * len(job.seeds) * episodes
@@ -128,6 +134,7 @@ def priors(jobs, episodes, protocol):
   return {job.key: prior_seconds(job, episodes, protocol) for job in jobs}
 
 
-def steps(jobs, episodes, protocol):
+def steps(jobs, episodes, protocol, time_limit):
   """{job key: `prior_steps`} of `jobs`."""
-  return {job.key: prior_steps(job, episodes, protocol) for job in jobs}
+  return {job.key: prior_steps(job, episodes, protocol, time_limit)
+          for job in jobs}

@@ -243,7 +243,8 @@ def _train(experiment, workdir, plain, launcher, store, running):
       heartbeat_seconds=workdir_lib.HEARTBEAT_SECONDS,
       priors=costs.priors(jobs, config.episodes, config.protocol),
       workers=config.num_workers if launcher == 'local' else None,
-      steps=costs.steps(jobs, config.episodes, config.protocol))
+      steps=costs.steps(jobs, config.episodes, config.protocol,
+                        config.time_limit))
   running['progress'] = progress
   ended = []
 

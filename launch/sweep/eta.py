@@ -11,7 +11,8 @@ while the cheap jobs run first. Instead:
   and each running job's forecast, says how much slower or faster than its
   prior this machine is (per method where the method was seen, finished
   jobs first, else over all jobs). A running job's forecast, once it has
-  run `GROUND` seconds: its episodes left at its own rate over its last
+  run `GROUND` seconds: its work left (control steps where its reference
+  gives them, else episodes) at its own rate over its last
   `WINDOW` seconds, plus the lag of its slowest run (`lag_left`), blended
   with its prior at the speed measured in the share of its episodes not
   done (early on its rate is that of long, time-limited episodes).
@@ -39,8 +40,9 @@ WINDOW = 60.0
 # How far a job's slowest run lags its mean run, as a share of the job's
 # time (`lag_left`): the last 1% of a job's episodes took 3-14 s of its
 # 110-220 s on the main job's recorded timeline (benchmarks/eta.py), 5-7
-# times the rate of the rest; 0.05 fits that timeline best (the error of
-# the ETA is -1% on the mean, against -6% with no lag).
+# times the rate of the rest, and the records' slowest run took 3-8% more
+# steps than their mean; 0.05 fitted that timeline best (its mean error
+# -1%, against -6% with no lag, before the blend with the priors).
 LAG = 0.05
 # Seconds between the samples of a job's count kept for its rate.
 _SAMPLE = 0.5
@@ -92,7 +94,8 @@ class Estimator:
 
   def __init__(self, totals, priors, workers=None):
     """Args:
-      totals: {job key: its learning episodes}, in the order the executor
+      totals: {job key: its work in all, control steps or learning
+        episodes (`Progress` says which)}, in the order the executor
         takes the jobs.
       priors: {job key: its prior seconds, or None}.
       workers: jobs that run at once; None: as many as were seen running.
@@ -122,6 +125,12 @@ class Estimator:
       samples[-1] = (now, episodes)
     else:
       samples.append((now, episodes))
+
+  def retime(self, key, total):
+    """Job `key` is counted in another measure from now on, `total` of it
+    in all: its samples start afresh."""
+    self._totals[key] = total
+    self._samples[key] = []
 
   def finish(self, key, seconds=None):
     """Job `key` is done, in `seconds` of wall time (None: unknown)."""
@@ -240,6 +249,8 @@ class Estimator:
                if k not in self._started and k not in self._finished]
     if any(c is None for c in pending):
       return None, False
+    if self._workers is None and not self._started and not self._finished:
+      return None, False  # How many run at once is seen as they start.
     workers = self._workers or self._most_running
     return schedule(left, pending, workers), grounded
 

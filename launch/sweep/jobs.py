@@ -252,7 +252,7 @@ def run_job(job, config, metrics_path=None, progress=None, num_threads=None,
           'board': board.counters() if board is not None else None})
 
   if progress is not None:
-    # The ETA's rate runs from the first job's start, not the workers'.
+    # A job's rate runs from its start, not its worker's.
     progress.put((job.key, 0, 0, 0))
     if saved is not None:
       progress.put((job.key, tally['episodes'], tally['successes'],

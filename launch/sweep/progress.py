@@ -18,7 +18,7 @@ starts at 0.
 Where stderr is a terminal the bar is redrawn in place; elsewhere (a file, a
 batch scheduler's log) a redraw per event would fill the file with hundreds
 of KB of them, so a plain line is written instead: once at the start, once
-the ETA is first known, at each finished job, every `PLAIN_INTERVAL`
+the ETA is first measured, at each finished job, every `PLAIN_INTERVAL`
 seconds, and at the end. The `finished JOB in N s` lines go to stdout in
 both cases.
 """
@@ -120,6 +120,7 @@ class Progress:
     self._line_done = None  # and the episodes it showed.
     self._last_tick = self._start
     self._eta_shown = False
+    self._eta_text = (-float('inf'), '')
     self.bar = None
     if self._plain:
       self._write_line()
@@ -166,12 +167,17 @@ class Progress:
       rates = [r for r in [self.success(self._last_done)] if r is not None]
     return rates
 
-  def _postfix(self):
+  def _postfix(self, cached=False):
     parts = []
     rates = self.success()
     if rates:
       parts.append('success ' + ' / '.join(f'{r:.2f}' for r in rates))
-    parts.append(self.eta_text())
+    # A bar's per-event postfix reuses the ETA of the last _BAR_INTERVAL s
+    # (a sweep of a hundred jobs takes ms to estimate, at every event).
+    now = self._clock()
+    if not cached or now - self._eta_text[0] >= _BAR_INTERVAL:
+      self._eta_text = (now, self.eta_text())
+    parts.append(self._eta_text[1])
     return ', '.join(parts)
 
   def line(self):
@@ -202,7 +208,7 @@ class Progress:
 
     A job's episodes are counted up to its number of them: an event that
     comes after its job was done (a queue drained late) adds nothing. A
-    job's first event, `(key, 0, 0)`, comes as it starts training (one
+    job's first event, `(key, 0, 0, 0)`, comes as it starts training (one
     with episodes, from a job that sent no start, dates its start to the
     sweep's). A job's second start means that it started again (a Ray task
     retried after its worker was lost): its episodes count afresh, from
@@ -232,7 +238,7 @@ class Progress:
     else:
       # The bar redraws at most every _BAR_INTERVAL s (a refresh per event
       # would redraw it every few episodes).
-      self.bar.set_postfix_str(self._postfix(), refresh=False)
+      self.bar.set_postfix_str(self._postfix(cached=True), refresh=False)
       self.bar.update(episodes)
 
   def _beat(self):
@@ -246,17 +252,22 @@ class Progress:
     return {k: self._reported[k] for k in self._started - self._finished}
 
   def _count_work(self, key, episodes, steps):
-    if key not in self._by_steps:
-      self._work[key] = self._reported[key]
-    else:
-      total = self._work_total[key]
-      if steps is None:  # Unknown: at the job's steps per episode.
+    total = self._work_total[key]
+    if key in self._by_steps and self._reported[key] >= self._expected[key]:
+      self._work[key] = total  # Its last episode: done, whatever its steps.
+    elif key in self._by_steps:
+      known = steps is not None
+      if not known:  # Unknown: at the job's steps per episode.
         steps = episodes * total / self._expected[key]
       self._work[key] += steps
-      if self._reported[key] < self._expected[key]:
-        # Its steps are known only roughly: a job with episodes left is
-        # never done by them.
-        self._work[key] = min(self._work[key], 0.995 * total)
+      if known and self._work[key] >= 0.995 * total:
+        # More steps than its prior with episodes left: timed by its
+        # episodes from now on.
+        self._by_steps.discard(key)
+        self._work_total[key] = self._expected[key]
+        self._eta.retime(key, self._expected[key])
+    if key not in self._by_steps:
+      self._work[key] = self._reported[key]
     self._eta.count(key, self._work[key], self._clock())
 
   def _uncount(self, key):
