@@ -14,8 +14,8 @@ while the cheap jobs run first. Instead:
   run `GROUND` seconds: its work left (control steps where its reference
   gives them, else episodes) at its own rate over its last
   `WINDOW` seconds, plus the lag of its slowest run (`lag_left`), blended
-  with its prior at the speed measured in the share of its episodes not
-  done (early on its rate is that of long, time-limited episodes).
+  with its prior at the speed measured in the share of its work not done
+  (its rate early on is that of 15 s of noisy first episodes).
 - **The schedule** (`schedule`): the running jobs hold their workers for
   their seconds left; each pending job, in the order the executor takes them,
   goes to the first worker free. The ETA is the time the last one ends.
