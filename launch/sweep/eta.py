@@ -28,6 +28,7 @@ the speed-up of a job that runs alone at the end of a sweep. How true it is:
 """
 
 import bisect
+import functools
 import heapq
 import statistics
 
@@ -148,14 +149,14 @@ class Estimator:
     done = samples[-1][1] - e0
     return (done / (now - t0), now - t0) if done > 0 else None
 
-  def _speeds(self, now):
-    """[(key, seconds here / prior seconds, weight)] of the jobs measured."""
+  def _speeds(self, running):
+    """[(key, seconds here / prior seconds, weight)] of the jobs measured,
+    from `running`, {key: `_measured`} of the running jobs."""
     out = []
     for key, seconds in self._finished.items():
       if seconds and self._priors.get(key):
         out.append((key, seconds / self._priors[key], seconds))
-    for key in self._started:
-      measured = key not in self._finished and self._measured(key, now)
+    for key, measured in running.items():
       if measured and self._priors.get(key):
         out.append((key, measured[1] / self._priors[key], measured[2]))
     return out
@@ -190,17 +191,18 @@ class Estimator:
       method_of: the method of a job key (jobs of one method share their
         speed against their priors).
     """
-    speeds = self._speeds(now)
+    running = {k: self._measured(k, now) for k in self._started
+               if k not in self._finished}
+    speeds = self._speeds(running)
     # A job measured here: a running one's own rate, or a finished one's
     # wall time.
-    grounded = any(self._finished.values()) or any(
-        self._rate(k, now) for k in self._started if k not in self._finished)
+    grounded = any(self._finished.values()) or any(running.values())
 
-    def speed(key):
+    @functools.cache
+    def method_speed(method):
       # A finished job's time is exact, a running one's a forecast: the
       # finished jobs of its method, else its running ones, else all the
       # finished jobs, else all the running ones.
-      method = method_of(key)
       for same in (True, False):
         for done in (True, False):
           sws = [(s, w) for k, s, w in speeds
@@ -210,9 +212,11 @@ class Estimator:
             return sum(s * w for s, w in sws) / sum(w for _, w in sws)
       return 1.0
 
+    def speed(key):
+      return method_speed(method_of(key))
+
     # A job whose prior is unknown costs what the measured ones cost.
-    measured = [m[1] for k in self._started
-                if k not in self._finished and (m := self._measured(k, now))]
+    measured = [m[1] for m in running.values() if m]
     measured += [s for s in self._finished.values() if s]
     typical = statistics.mean(measured) if measured else None
 
@@ -224,19 +228,16 @@ class Estimator:
     def blend(key, measured, done):
       # A job's own rate says little early on (its first episodes run to
       # the time limit, and 15 s of them are noisy): its prior at the speed
-      # measured counts for the share of its episodes not done.
+      # measured counts for the share of its work not done.
       if not self._priors.get(key):
         return measured[0]
       by_prior = max(cost(key) - (measured[1] - measured[0]), 0.0)
       return done * measured[0] + (1 - done) * by_prior
 
     left = []
-    for key in self._started:
-      if key in self._finished:
-        continue
+    for key, measured in running.items():
       last = self._samples[key][-1][1] if self._samples[key] else 0
       rest = max(self._totals[key] - last, 0)
-      measured = self._measured(key, now)
       if rest == 0:  # Its result is on its way.
         left.append(0.0)
       elif measured:
